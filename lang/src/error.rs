@@ -1,0 +1,191 @@
+//! The one error type of the language ([`Error`]: compile or runtime) and its one renderer (§5.3).
+
+use crate::span::{Location, Source, Span};
+use std::fmt;
+use std::rc::Rc;
+
+/// What went wrong while lexing or compiling (spec §2.7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CompileErrorKind {
+    InvalidToken,
+    UnknownEscape,
+    NotSeparated,
+    Unmatched,
+    MisplacedBar,
+    DanglingQuote,
+    NumberOutOfRange,
+    TooDeep,
+    /// Unterminated string or comment, or an unclosed `(` `{` `[`: the REPL asks for more.
+    Incomplete,
+}
+
+/// A lexical or compile error: nothing of the submission runs.
+#[derive(Clone, Debug)]
+pub struct CompileError {
+    pub kind: CompileErrorKind,
+    pub message: String,
+    pub location: Location,
+}
+
+impl CompileError {
+    pub fn new(
+        kind: CompileErrorKind,
+        message: impl Into<String>,
+        source: &Rc<Source>,
+        span: Span,
+    ) -> Self {
+        CompileError {
+            kind,
+            message: message.into(),
+            location: Location {
+                source: source.clone(),
+                span,
+            },
+        }
+    }
+
+    pub fn is_incomplete(&self) -> bool {
+        self.kind == CompileErrorKind::Incomplete
+    }
+
+    /// The full rendering: `syntax error: …`, location, excerpt with carets.
+    pub fn render(&self) -> String {
+        let mut out = format!("syntax error: {}\n", self.message);
+        render_location(&mut out, Some(&self.location));
+        out
+    }
+}
+
+/// One line of a Back-level trace: a compound frame, innermost first.
+#[derive(Clone, Debug)]
+pub struct TraceEntry {
+    /// The symbol that called the compound, if any.
+    pub name: Option<String>,
+    pub called_at: Option<Location>,
+}
+
+/// A runtime error of one word (spec §5): message, location, trace.
+#[derive(Clone, Debug)]
+pub struct RuntimeError {
+    pub message: String,
+    /// An extra `help: …` line (close-match suggestions).
+    pub help: Option<String>,
+    pub location: Option<Location>,
+    pub trace: Vec<TraceEntry>,
+    /// The innermost thread as it was before the failing step (`= in thread R`).
+    pub thread: Option<String>,
+}
+
+impl RuntimeError {
+    pub fn new(message: impl Into<String>) -> Self {
+        RuntimeError {
+            message: message.into(),
+            help: None,
+            location: None,
+            trace: Vec::new(),
+            thread: None,
+        }
+    }
+
+    pub fn with_help(mut self, help: impl Into<String>) -> Self {
+        self.help = Some(help.into());
+        self
+    }
+
+    /// An internal fault that should never happen: reported instead of a panic.
+    pub fn internal(what: impl fmt::Display) -> Self {
+        RuntimeError::new(format!("internal error: {what} (please file a bug)"))
+    }
+
+    pub fn render(&self) -> String {
+        let mut out = format!("error: {}\n", self.message);
+        render_location(&mut out, self.location.as_ref());
+        let shown = self.trace.len().min(10);
+        for t in &self.trace[..shown] {
+            let what = match &t.name {
+                Some(n) => format!("in `{n}`"),
+                None => "in (compound)".to_string(),
+            };
+            match &t.called_at {
+                Some(loc) => out.push_str(&format!("  = {what}, called at {}\n", loc.short())),
+                None => out.push_str(&format!("  = {what}\n")),
+            }
+        }
+        if self.trace.len() > shown {
+            out.push_str(&format!("  = … {} more\n", self.trace.len() - shown));
+        }
+        if let Some(t) = &self.thread {
+            out.push_str(&format!("  = in thread {t}\n"));
+        }
+        if let Some(h) = &self.help {
+            out.push_str(&format!("help: {h}\n"));
+        }
+        out
+    }
+}
+
+/// Either kind of error, as returned by the facade.
+#[derive(Clone, Debug)]
+pub enum Error {
+    Compile(CompileError),
+    Runtime(RuntimeError),
+}
+
+impl Error {
+    pub fn render(&self) -> String {
+        match self {
+            Error::Compile(e) => e.render(),
+            Error::Runtime(e) => e.render(),
+        }
+    }
+}
+
+impl From<CompileError> for Error {
+    fn from(e: CompileError) -> Self {
+        Error::Compile(e)
+    }
+}
+
+impl From<RuntimeError> for Error {
+    fn from(e: RuntimeError) -> Self {
+        Error::Runtime(e)
+    }
+}
+
+impl fmt::Display for CompileError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl fmt::Display for RuntimeError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for CompileError {}
+impl std::error::Error for RuntimeError {}
+
+/// ` --> NAME:L:C`, the excerpt line and the carets under every character of the token.
+fn render_location(out: &mut String, loc: Option<&Location>) {
+    let Some(loc) = loc else { return };
+    let (line, col) = loc.source.line_col(loc.span.start);
+    out.push_str(&format!(" --> {}:{}:{}\n", loc.source.name, line, col));
+    let text = loc.source.line_text(line);
+    let num = line.to_string();
+    let pad = " ".repeat(num.len());
+    let token_chars = loc
+        .source
+        .text
+        .get(loc.span.start as usize..loc.span.end as usize)
+        .map_or(1, |t| {
+            t.split('\n').next().unwrap_or("").chars().count().max(1)
+        });
+    let avail = text.chars().count().saturating_sub(col - 1).max(1);
+    out.push_str(&format!(
+        "{pad} |\n{num} | {text}\n{pad} | {}{}\n",
+        " ".repeat(col - 1),
+        "^".repeat(token_chars.min(avail))
+    ));
+}

@@ -1,0 +1,1 @@
+//! Light-field vision and its Back words (filled in by the vision issue).
