@@ -1,1 +1,35 @@
-fn main() {}
+//! The `back` command: parses the command line and hands over to the REPL, the runner or a tool.
+
+mod cli;
+mod machine;
+mod repl;
+mod run;
+mod test_runner;
+
+fn main() {
+    let code = match cli::parse(std::env::args().skip(1).collect()) {
+        Ok(cli::Command::Repl(opts)) => repl::main(&opts),
+        Ok(cli::Command::Run(opts)) => run::main(&opts),
+        Ok(cli::Command::Disasm(opts)) => run::disasm(&opts),
+        Ok(cli::Command::Test(paths)) => test_runner::main(&paths),
+        Ok(cli::Command::Reserved(name)) => {
+            eprintln!(
+                "back: `{name}` is not part of this build yet (it arrives with its own issue)"
+            );
+            2
+        }
+        Ok(cli::Command::Help) => {
+            print!("{}", cli::HELP);
+            0
+        }
+        Ok(cli::Command::Version) => {
+            println!("back {}", env!("CARGO_PKG_VERSION"));
+            0
+        }
+        Err(msg) => {
+            eprintln!("back: {msg}\n(try `back --help`)");
+            2
+        }
+    };
+    std::process::exit(code);
+}

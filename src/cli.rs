@@ -1,0 +1,128 @@
+//! The command-line contract of language.md §9: options, inputs in order, subcommands.
+
+/// One program input, run in the order given.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Input {
+    File(String),
+    Stdin,
+    /// The text of the n-th `-e` (source name `<eN>`).
+    Expr(usize, String),
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Options {
+    pub inputs: Vec<Input>,
+    pub stack: bool,
+    pub no_stdlib: bool,
+}
+
+#[derive(Debug)]
+pub enum Command {
+    Repl(Options),
+    Run(Options),
+    Disasm(Options),
+    Test(Vec<String>),
+    /// A subcommand named by the spec that a later issue builds.
+    Reserved(String),
+    Help,
+    Version,
+}
+
+pub const HELP: &str = "\
+back — the Back robot language
+
+usage:
+  back                         start the REPL
+  back FILE.back [MORE …]      run files in order on one machine (`-` reads stdin)
+  back -e 'PROGRAM' [-e …]     run program text (files and -e mix, in order)
+  back --disasm FILE|-e PROG   print the bytecode instead of running
+  back test [PATHS]            run Back test files
+
+options:
+  --stack        after the run, print the data stack to stdout, one repr per line
+  --no-stdlib    start a bare machine without the standard library
+  --help         this text
+  --version      the version
+
+exit status: 0 ok (or paused), 1 runtime or compile error, 2 bad usage, 130 interrupted
+";
+
+const SUBCOMMANDS: &[&str] = &["test", "config", "sim", "remote", "eval", "vision-eval"];
+
+pub fn parse(args: Vec<String>) -> Result<Command, String> {
+    if let Some(first) = args.first() {
+        if SUBCOMMANDS.contains(&first.as_str()) {
+            return Ok(match first.as_str() {
+                "test" => Command::Test(args[1..].to_vec()),
+                other => Command::Reserved(other.to_string()),
+            });
+        }
+    }
+    let mut opts = Options::default();
+    let mut disasm = false;
+    let mut exprs = 0;
+    let mut it = args.into_iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "-e" | "--eval" => {
+                let text = it.next().ok_or("-e needs a program")?;
+                exprs += 1;
+                opts.inputs.push(Input::Expr(exprs, text));
+            }
+            "--stack" => opts.stack = true,
+            "--disasm" => disasm = true,
+            "--no-stdlib" => opts.no_stdlib = true,
+            "-h" | "--help" => return Ok(Command::Help),
+            "-V" | "--version" => return Ok(Command::Version),
+            "-" => opts.inputs.push(Input::Stdin),
+            s if s.starts_with('-') => return Err(format!("unknown option `{s}`")),
+            _ => opts.inputs.push(Input::File(a)),
+        }
+    }
+    Ok(if disasm {
+        if opts.inputs.is_empty() {
+            return Err("--disasm needs a file or -e program".into());
+        }
+        Command::Disasm(opts)
+    } else if opts.inputs.is_empty() {
+        Command::Repl(opts)
+    } else {
+        Command::Run(opts)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inputs_keep_their_order() {
+        let args = ["-e", "1", "a.back", "-e", "2", "--stack"]
+            .map(String::from)
+            .to_vec();
+        let Ok(Command::Run(o)) = parse(args) else {
+            panic!("not a run")
+        };
+        assert_eq!(
+            o.inputs,
+            vec![
+                Input::Expr(1, "1".into()),
+                Input::File("a.back".into()),
+                Input::Expr(2, "2".into())
+            ]
+        );
+        assert!(o.stack);
+    }
+
+    #[test]
+    fn subcommands_and_errors() {
+        assert!(matches!(parse(vec!["test".into()]), Ok(Command::Test(_))));
+        assert!(matches!(
+            parse(vec!["sim".into()]),
+            Ok(Command::Reserved(_))
+        ));
+        assert!(matches!(parse(vec!["./sim".into()]), Ok(Command::Run(_))));
+        assert!(parse(vec!["--bogus".into()]).is_err());
+        assert!(parse(vec!["-e".into()]).is_err());
+    }
+}

@@ -1,0 +1,449 @@
+//! The REPL (§9): rustyline on the main thread; the machine ticks on its own thread, so a
+//! running loop goes on while the user types and a new line lands on top of it (§4.2).
+
+use crate::cli::Options;
+use crate::machine::{builtins, new_machine};
+use back_lang::{disassemble_program, Builtins, Tick, Value, Vm};
+use rustyline::completion::{Completer, Pair};
+use rustyline::error::ReadlineError;
+use rustyline::highlight::Highlighter;
+use rustyline::hint::Hinter;
+use rustyline::history::DefaultHistory;
+use rustyline::validate::Validator;
+use rustyline::{Context, Editor, ExternalPrinter, Helper};
+use std::io::Write;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// Where program output and reports go: above the prompt when rustyline can, else stdout.
+type Printer = Arc<Mutex<Option<Box<dyn ExternalPrinter + Send>>>>;
+
+fn show(printer: &Printer, text: String) {
+    if text.is_empty() {
+        return;
+    }
+    let mut p = match printer.lock() {
+        Ok(p) => p,
+        Err(e) => e.into_inner(),
+    };
+    let text = text.strip_suffix('\n').map(str::to_string).unwrap_or(text);
+    match p.as_mut() {
+        Some(ext) => {
+            let _ = ext.print(text);
+        }
+        None => {
+            let mut out = std::io::stdout().lock();
+            let _ = writeln!(out, "{text}");
+            let _ = out.flush();
+        }
+    }
+}
+
+/// The machine's output sink: collects bytes and shows them at each flush (end of tick).
+struct PrinterSink {
+    buf: Vec<u8>,
+    printer: Printer,
+}
+
+impl Write for PrinterSink {
+    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+        self.buf.extend_from_slice(b);
+        Ok(b.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        if !self.buf.is_empty() {
+            let text = String::from_utf8_lossy(&std::mem::take(&mut self.buf)).into_owned();
+            show(&self.printer, text);
+        }
+        Ok(())
+    }
+}
+
+enum ToVm {
+    /// A line (or joined continuation lines) with its entry number.
+    Line(String, u64),
+    Stacks,
+}
+
+enum FromVm {
+    /// The submission compiled (`None`) or not (rendered error, incomplete?).
+    Compiled(Option<(String, bool)>),
+    /// Idle, paused or 100 ms passed: the stack line to show.
+    Settled(String),
+}
+
+/// Shared with the editor's completer: builtin names and the machine's current variables.
+struct Names {
+    builtins: Vec<String>,
+    vars: Mutex<Vec<String>>,
+}
+
+struct BackHelper {
+    names: Arc<Names>,
+}
+
+impl Completer for BackHelper {
+    type Candidate = Pair;
+
+    fn complete(
+        &self,
+        line: &str,
+        pos: usize,
+        _: &Context<'_>,
+    ) -> rustyline::Result<(usize, Vec<Pair>)> {
+        let start = line[..pos].rfind(char::is_whitespace).map_or(0, |i| i + 1);
+        let prefix = &line[start..pos];
+        if prefix.is_empty() {
+            return Ok((start, vec![]));
+        }
+        let vars = self
+            .names
+            .vars
+            .lock()
+            .map(|v| v.clone())
+            .unwrap_or_default();
+        let mut c: Vec<&str> = self
+            .names
+            .builtins
+            .iter()
+            .chain(vars.iter())
+            .map(String::as_str)
+            .filter(|n| n.starts_with(prefix))
+            .collect();
+        c.sort_unstable();
+        c.dedup();
+        Ok((
+            start,
+            c.into_iter()
+                .map(|n| Pair {
+                    display: n.to_string(),
+                    replacement: n.to_string(),
+                })
+                .collect(),
+        ))
+    }
+}
+
+impl Hinter for BackHelper {
+    type Hint = String;
+}
+impl Highlighter for BackHelper {}
+impl Validator for BackHelper {}
+impl Helper for BackHelper {}
+
+/// `stack: 1 2 "a"`, plus the next call-stack items when paused.
+fn stack_line(vm: &Vm) -> String {
+    let mut s = "stack:".to_string();
+    for v in vm.data_stack() {
+        s.push(' ');
+        s.push_str(&v.short_repr());
+    }
+    if vm.is_paused() && !vm.is_idle() {
+        let next: Vec<Value> = vm.call_stack_display();
+        let shown: Vec<String> = next.iter().take(6).map(Value::short_repr).collect();
+        s.push_str(&format!(
+            "   (paused; next: {}{})",
+            shown.join(" "),
+            if next.len() > 6 { " …" } else { "" }
+        ));
+    }
+    s
+}
+
+fn completion_names(b: &Builtins) -> Vec<String> {
+    b.all_names().into_iter().map(str::to_string).collect()
+}
+
+/// The machine thread: owns the `Vm` (it is not `Send`), ticks it and answers the editor.
+fn machine_thread(
+    opts: Options,
+    rx: Receiver<ToVm>,
+    tx: Sender<FromVm>,
+    printer: Printer,
+    names: Arc<Names>,
+    flag_tx: Sender<Result<Arc<AtomicBool>, String>>,
+    busy: Arc<AtomicBool>,
+) {
+    let mut vm = match new_machine(builtins(), opts.no_stdlib) {
+        Ok(vm) => vm,
+        Err(e) => {
+            let _ = flag_tx.send(Err(e.render()));
+            return;
+        }
+    };
+    vm.set_output(Box::new(PrinterSink {
+        buf: vec![],
+        printer: printer.clone(),
+    }));
+    let _ = flag_tx.send(Ok(vm.interrupt_handle()));
+    let mut settle_at: Option<Instant> = None;
+    let mut running = false;
+    loop {
+        let cmd = if running {
+            match rx.try_recv() {
+                Ok(c) => Some(c),
+                Err(std::sync::mpsc::TryRecvError::Empty) => None,
+                Err(_) => return,
+            }
+        } else {
+            match rx.recv() {
+                Ok(c) => Some(c),
+                Err(_) => return,
+            }
+        };
+        match cmd {
+            Some(ToVm::Line(text, n)) => match vm.submit(&format!("<repl{n}>"), &text) {
+                Ok(()) => {
+                    let _ = tx.send(FromVm::Compiled(None));
+                    settle_at = Some(Instant::now() + Duration::from_millis(100));
+                    running = true;
+                }
+                Err(e) => {
+                    let _ = tx.send(FromVm::Compiled(Some((e.render(), e.is_incomplete()))));
+                }
+            },
+            Some(ToVm::Stacks) => {
+                let data: Vec<String> = vm.data_stack().iter().map(Value::repr).collect();
+                let call: Vec<String> = vm.call_stack_display().iter().map(Value::repr).collect();
+                show(
+                    &printer,
+                    format!("data: {}\ncall: {}", data.join(" "), call.join(" ")),
+                );
+            }
+            None => {}
+        }
+        if running {
+            busy.store(true, Ordering::Relaxed);
+            let t = vm.tick();
+            let stop = match t {
+                Tick::Idle | Tick::Paused => true,
+                Tick::Yielded | Tick::Budget => false,
+                Tick::Waiting(deadline) => {
+                    // Sleep until the deadline, but wake for a new line.
+                    let dt = (deadline - vm.now()).clamp(0.0, 0.05);
+                    if let Ok(c) = rx.recv_timeout(Duration::from_secs_f64(dt)) {
+                        requeue(&mut vm, c, &tx, &printer, &mut settle_at);
+                    }
+                    false
+                }
+                Tick::Interrupted => {
+                    vm.flush();
+                    show(&printer, "interrupted".into());
+                    true
+                }
+                Tick::Error(e) => {
+                    vm.flush();
+                    show(&printer, e.render());
+                    true
+                }
+            };
+            if stop {
+                running = false;
+                busy.store(false, Ordering::Relaxed);
+                if let Ok(mut v) = names.vars.lock() {
+                    *v = vm
+                        .variable_names()
+                        .into_iter()
+                        .map(str::to_string)
+                        .collect();
+                }
+            }
+            if let Some(at) = settle_at {
+                if stop || Instant::now() >= at {
+                    settle_at = None;
+                    let _ = tx.send(FromVm::Settled(stack_line(&vm)));
+                }
+            }
+        }
+    }
+}
+
+/// A command that arrived while the machine slept through a wait.
+fn requeue(
+    vm: &mut Vm,
+    c: ToVm,
+    tx: &Sender<FromVm>,
+    printer: &Printer,
+    settle_at: &mut Option<Instant>,
+) {
+    match c {
+        ToVm::Line(text, n) => match vm.submit(&format!("<repl{n}>"), &text) {
+            Ok(()) => {
+                let _ = tx.send(FromVm::Compiled(None));
+                *settle_at = Some(Instant::now() + Duration::from_millis(100));
+            }
+            Err(e) => {
+                let _ = tx.send(FromVm::Compiled(Some((e.render(), e.is_incomplete()))));
+            }
+        },
+        ToVm::Stacks => {
+            let data: Vec<String> = vm.data_stack().iter().map(Value::repr).collect();
+            show(printer, format!("data: {}", data.join(" ")));
+        }
+    }
+}
+
+const REPL_HELP: &str = "\
+Type Back code and press Enter; it runs on top of whatever is running.
+  ( word ) help       help for a word        :disasm PROGRAM   show bytecode
+  :stacks             data and call stacks   :quit (or Ctrl-D)  leave
+  Ctrl-C              interrupt the running program (or clear the line)";
+
+pub fn main(opts: &Options) -> i32 {
+    let b = builtins();
+    let names = Arc::new(Names {
+        builtins: completion_names(&b),
+        vars: Mutex::new(vec![]),
+    });
+    let mut rl: Editor<BackHelper, DefaultHistory> = match Editor::new() {
+        Ok(rl) => rl,
+        Err(e) => {
+            eprintln!("back: cannot start the line editor: {e}");
+            return 2;
+        }
+    };
+    rl.set_helper(Some(BackHelper {
+        names: names.clone(),
+    }));
+    let history =
+        std::env::var_os("HOME").map(|h| std::path::PathBuf::from(h).join(".back_history"));
+    if let Some(h) = &history {
+        let _ = rl.load_history(h);
+    }
+    let printer: Printer = Arc::new(Mutex::new(None));
+    if let Ok(p) = rl.create_external_printer() {
+        if let Ok(mut slot) = printer.lock() {
+            *slot = Some(Box::new(p));
+        }
+    }
+    let (to_vm, vm_rx) = channel();
+    let (vm_tx, from_vm) = channel();
+    let (flag_tx, flag_rx) = channel();
+    let busy = Arc::new(AtomicBool::new(false));
+    let thread_opts = opts.clone();
+    let (p2, n2, b2) = (printer.clone(), names.clone(), busy.clone());
+    let spawned = std::thread::Builder::new()
+        .name("machine".into())
+        .stack_size(256 << 20)
+        .spawn(move || machine_thread(thread_opts, vm_rx, vm_tx, p2, n2, flag_tx, b2));
+    if let Err(e) = spawned {
+        eprintln!("back: cannot start the machine: {e}");
+        return 2;
+    }
+    let interrupt = match flag_rx.recv() {
+        Ok(Ok(f)) => f,
+        Ok(Err(msg)) => {
+            eprint!("{msg}");
+            return 1;
+        }
+        Err(_) => return 1,
+    };
+    {
+        // Outside the editor's raw mode (while a line settles) Ctrl-C is a signal.
+        let (flag, busy) = (interrupt.clone(), busy.clone());
+        let _ = ctrlc::set_handler(move || {
+            if busy.load(Ordering::Relaxed) {
+                flag.store(true, Ordering::Relaxed);
+            }
+        });
+    }
+    let mut entry: u64 = 0;
+    let mut pending = String::new();
+    loop {
+        let prompt = if pending.is_empty() {
+            "back> "
+        } else {
+            "....> "
+        };
+        match rl.readline(prompt) {
+            Ok(line) => {
+                if pending.is_empty() {
+                    let t = line.trim();
+                    if t == ":quit" || t == ":q" {
+                        break;
+                    }
+                    if t == ":help" {
+                        println!("{REPL_HELP}");
+                        continue;
+                    }
+                    if t == ":stacks" {
+                        let _ = to_vm.send(ToVm::Stacks);
+                        std::thread::sleep(Duration::from_millis(20));
+                        continue;
+                    }
+                    if let Some(prog) = t.strip_prefix(":disasm") {
+                        match disassemble_program(&b, "<disasm>", prog) {
+                            Ok(l) => print!("{l}"),
+                            Err(e) => eprint!("{}", e.render()),
+                        }
+                        continue;
+                    }
+                    if t.starts_with(':') {
+                        eprintln!("unknown REPL command `{t}` (try :help)");
+                        continue;
+                    }
+                }
+                let text = if pending.is_empty() {
+                    line.clone()
+                } else {
+                    format!("{pending}\n{line}")
+                };
+                if !line.trim().is_empty() {
+                    let _ = rl.add_history_entry(line.as_str());
+                }
+                entry += 1;
+                // Reports of an earlier line that settled late are shown first.
+                while let Ok(FromVm::Settled(s)) = from_vm.try_recv() {
+                    show(&printer, s);
+                }
+                if to_vm.send(ToVm::Line(text.clone(), entry)).is_err() {
+                    break;
+                }
+                let compiled = loop {
+                    match from_vm.recv() {
+                        Ok(FromVm::Settled(s)) => show(&printer, s),
+                        other => break other,
+                    }
+                };
+                match compiled {
+                    Ok(FromVm::Compiled(None)) => {
+                        pending.clear();
+                        match from_vm.recv_timeout(Duration::from_millis(500)) {
+                            Ok(FromVm::Settled(s)) => show(&printer, s),
+                            Ok(FromVm::Compiled(_)) | Err(RecvTimeoutError::Timeout) => {}
+                            Err(RecvTimeoutError::Disconnected) => break,
+                        }
+                    }
+                    Ok(FromVm::Compiled(Some((_, true)))) => {
+                        entry -= 1;
+                        pending = text;
+                    }
+                    Ok(FromVm::Compiled(Some((msg, false)))) => {
+                        pending.clear();
+                        show(&printer, msg);
+                    }
+                    Ok(FromVm::Settled(_)) | Err(_) => break,
+                }
+            }
+            Err(ReadlineError::Interrupted) => {
+                if busy.load(Ordering::Relaxed) {
+                    interrupt.store(true, Ordering::Relaxed);
+                } else {
+                    pending.clear();
+                }
+            }
+            Err(ReadlineError::Eof) => break,
+            Err(e) => {
+                eprintln!("back: {e}");
+                break;
+            }
+        }
+    }
+    if let Some(h) = &history {
+        let _ = rl.save_history(h);
+    }
+    0
+}

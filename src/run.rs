@@ -1,0 +1,134 @@
+//! Script mode (§9): run files and `-e` texts in order on one machine until idle, then report.
+
+use crate::cli::{Input, Options};
+use crate::machine::{builtins, new_machine};
+use back_lang::{disassemble_program, Tick, Vm};
+use std::io::{Read, Write};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+/// Reads one input: `(source name, text)`; `Err` is a message for exit status 2.
+fn read_input(input: &Input) -> Result<(String, String), String> {
+    match input {
+        Input::Expr(n, text) => Ok((format!("<e{n}>"), text.clone())),
+        Input::Stdin => {
+            let mut s = String::new();
+            std::io::stdin()
+                .read_to_string(&mut s)
+                .map_err(|e| format!("cannot read standard input: {e}"))?;
+            Ok(("<stdin>".into(), s))
+        }
+        Input::File(path) => {
+            let bytes = std::fs::read(path).map_err(|e| format!("cannot read `{path}`: {e}"))?;
+            let text =
+                String::from_utf8(bytes).map_err(|_| format!("`{path}` is not UTF-8 text"))?;
+            Ok((path.clone(), text))
+        }
+    }
+}
+
+/// Ctrl-C sets the machine's interrupt flag; a second one while the first is unhandled exits.
+fn install_interrupt(flag: Arc<AtomicBool>) {
+    let _ = ctrlc::set_handler(move || {
+        if flag.swap(true, Ordering::Relaxed) {
+            eprintln!("interrupted");
+            std::process::exit(130);
+        }
+    });
+}
+
+fn print_stack(vm: &Vm) {
+    let mut out = std::io::stdout().lock();
+    for v in vm.data_stack() {
+        let _ = writeln!(out, "{}", v.repr());
+    }
+    let _ = out.flush();
+}
+
+pub fn main(opts: &Options) -> i32 {
+    let mut texts = vec![];
+    for input in &opts.inputs {
+        match read_input(input) {
+            Ok(t) => texts.push(t),
+            Err(msg) => {
+                eprintln!("back: {msg}");
+                return 2;
+            }
+        }
+    }
+    let mut vm = match new_machine(builtins(), opts.no_stdlib) {
+        Ok(vm) => vm,
+        Err(e) => {
+            eprint!("{}", e.render());
+            return 1;
+        }
+    };
+    vm.set_output(Box::new(std::io::BufWriter::new(std::io::stdout())));
+    install_interrupt(vm.interrupt_handle());
+    let code = run_all(&mut vm, &texts);
+    vm.flush();
+    if opts.stack {
+        print_stack(&vm);
+    }
+    code
+}
+
+fn run_all(vm: &mut Vm, texts: &[(String, String)]) -> i32 {
+    for (name, text) in texts {
+        if let Err(e) = vm.submit(name, text) {
+            vm.flush();
+            eprint!("{}", e.render());
+            return 1;
+        }
+        loop {
+            match vm.tick() {
+                Tick::Idle => break,
+                Tick::Yielded | Tick::Budget => {}
+                Tick::Waiting(t) => {
+                    let dt = t - vm.now();
+                    if dt > 0.0 {
+                        std::thread::sleep(Duration::from_secs_f64(dt.min(0.05)));
+                    }
+                }
+                Tick::Paused => {
+                    vm.flush();
+                    eprintln!("back: paused ({} left to run)", vm.call_stack_len());
+                    return 0;
+                }
+                Tick::Interrupted => {
+                    vm.flush();
+                    eprintln!("interrupted");
+                    return 130;
+                }
+                Tick::Error(e) => {
+                    vm.flush();
+                    eprint!("{}", e.render());
+                    return 1;
+                }
+            }
+        }
+    }
+    0
+}
+
+pub fn disasm(opts: &Options) -> i32 {
+    let b = builtins();
+    for input in &opts.inputs {
+        let (name, text) = match read_input(input) {
+            Ok(t) => t,
+            Err(msg) => {
+                eprintln!("back: {msg}");
+                return 2;
+            }
+        };
+        match disassemble_program(&b, &name, &text) {
+            Ok(listing) => print!("{listing}"),
+            Err(e) => {
+                eprint!("{}", e.render());
+                return 1;
+            }
+        }
+    }
+    0
+}
