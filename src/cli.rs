@@ -97,19 +97,11 @@ mod tests {
 
     #[test]
     fn inputs_keep_their_order() {
-        let args = ["-e", "1", "a.back", "-e", "2", "--stack"]
-            .map(String::from)
-            .to_vec();
-        let Ok(Command::Run(o)) = parse(args) else {
-            panic!("not a run")
-        };
+        let args = ["-e", "1", "a.back", "-e", "2", "--stack"].map(String::from).to_vec();
+        let Ok(Command::Run(o)) = parse(args) else { panic!("not a run") };
         assert_eq!(
             o.inputs,
-            vec![
-                Input::Expr(1, "1".into()),
-                Input::File("a.back".into()),
-                Input::Expr(2, "2".into())
-            ]
+            vec![Input::Expr(1, "1".into()), Input::File("a.back".into()), Input::Expr(2, "2".into())]
         );
         assert!(o.stack);
     }
@@ -117,10 +109,7 @@ mod tests {
     #[test]
     fn subcommands_and_errors() {
         assert!(matches!(parse(vec!["test".into()]), Ok(Command::Test(_))));
-        assert!(matches!(
-            parse(vec!["sim".into()]),
-            Ok(Command::Reserved(_))
-        ));
+        assert!(matches!(parse(vec!["sim".into()]), Ok(Command::Reserved(_))));
         assert!(matches!(parse(vec!["./sim".into()]), Ok(Command::Run(_))));
         assert!(parse(vec!["--bogus".into()]).is_err());
         assert!(parse(vec!["-e".into()]).is_err());

@@ -13,9 +13,7 @@ fn main() {
         Ok(cli::Command::Disasm(opts)) => run::disasm(&opts),
         Ok(cli::Command::Test(paths)) => test_runner::main(&paths),
         Ok(cli::Command::Reserved(name)) => {
-            eprintln!(
-                "back: `{name}` is not part of this build yet (it arrives with its own issue)"
-            );
+            eprintln!("back: `{name}` is not part of this build yet (it arrives with its own issue)");
             2
         }
         Ok(cli::Command::Help) => {

@@ -28,14 +28,17 @@ fn show(printer: &Printer, text: String) {
         Ok(p) => p,
         Err(e) => e.into_inner(),
     };
-    let text = text.strip_suffix('\n').map(str::to_string).unwrap_or(text);
+    // Always end with a newline: rustyline's printer adds one only while it is reading a line
+    // (raw mode); between lines it writes the text as it is, and the next prompt (which starts
+    // with "\r, clear line") would then erase an unterminated last line.
+    let text = if text.ends_with('\n') { text } else { text + "\n" };
     match p.as_mut() {
         Some(ext) => {
             let _ = ext.print(text);
         }
         None => {
             let mut out = std::io::stdout().lock();
-            let _ = writeln!(out, "{text}");
+            let _ = out.write_all(text.as_bytes());
             let _ = out.flush();
         }
     }
@@ -88,23 +91,13 @@ struct BackHelper {
 impl Completer for BackHelper {
     type Candidate = Pair;
 
-    fn complete(
-        &self,
-        line: &str,
-        pos: usize,
-        _: &Context<'_>,
-    ) -> rustyline::Result<(usize, Vec<Pair>)> {
+    fn complete(&self, line: &str, pos: usize, _: &Context<'_>) -> rustyline::Result<(usize, Vec<Pair>)> {
         let start = line[..pos].rfind(char::is_whitespace).map_or(0, |i| i + 1);
         let prefix = &line[start..pos];
         if prefix.is_empty() {
             return Ok((start, vec![]));
         }
-        let vars = self
-            .names
-            .vars
-            .lock()
-            .map(|v| v.clone())
-            .unwrap_or_default();
+        let vars = self.names.vars.lock().map(|v| v.clone()).unwrap_or_default();
         let mut c: Vec<&str> = self
             .names
             .builtins
@@ -115,15 +108,7 @@ impl Completer for BackHelper {
             .collect();
         c.sort_unstable();
         c.dedup();
-        Ok((
-            start,
-            c.into_iter()
-                .map(|n| Pair {
-                    display: n.to_string(),
-                    replacement: n.to_string(),
-                })
-                .collect(),
-        ))
+        Ok((start, c.into_iter().map(|n| Pair { display: n.to_string(), replacement: n.to_string() }).collect()))
     }
 }
 
@@ -144,13 +129,16 @@ fn stack_line(vm: &Vm) -> String {
     if vm.is_paused() && !vm.is_idle() {
         let next: Vec<Value> = vm.call_stack_display();
         let shown: Vec<String> = next.iter().take(6).map(Value::short_repr).collect();
-        s.push_str(&format!(
-            "   (paused; next: {}{})",
-            shown.join(" "),
-            if next.len() > 6 { " …" } else { "" }
-        ));
+        s.push_str(&format!("   (paused; next: {}{})", shown.join(" "), if next.len() > 6 { " …" } else { "" }));
     }
     s
+}
+
+/// The `:stacks` report: both stacks in full.
+fn stacks_report(vm: &Vm) -> String {
+    let data: Vec<String> = vm.data_stack().iter().map(Value::repr).collect();
+    let call: Vec<String> = vm.call_stack_display().iter().map(Value::repr).collect();
+    format!("data: {}\ncall: {}", data.join(" "), call.join(" "))
 }
 
 fn completion_names(b: &Builtins) -> Vec<String> {
@@ -174,10 +162,7 @@ fn machine_thread(
             return;
         }
     };
-    vm.set_output(Box::new(PrinterSink {
-        buf: vec![],
-        printer: printer.clone(),
-    }));
+    vm.set_output(Box::new(PrinterSink { buf: vec![], printer: printer.clone() }));
     let _ = flag_tx.send(Ok(vm.interrupt_handle()));
     let mut settle_at: Option<Instant> = None;
     let mut running = false;
@@ -205,14 +190,7 @@ fn machine_thread(
                     let _ = tx.send(FromVm::Compiled(Some((e.render(), e.is_incomplete()))));
                 }
             },
-            Some(ToVm::Stacks) => {
-                let data: Vec<String> = vm.data_stack().iter().map(Value::repr).collect();
-                let call: Vec<String> = vm.call_stack_display().iter().map(Value::repr).collect();
-                show(
-                    &printer,
-                    format!("data: {}\ncall: {}", data.join(" "), call.join(" ")),
-                );
-            }
+            Some(ToVm::Stacks) => show(&printer, stacks_report(&vm)),
             None => {}
         }
         if running {
@@ -244,11 +222,7 @@ fn machine_thread(
                 running = false;
                 busy.store(false, Ordering::Relaxed);
                 if let Ok(mut v) = names.vars.lock() {
-                    *v = vm
-                        .variable_names()
-                        .into_iter()
-                        .map(str::to_string)
-                        .collect();
+                    *v = vm.variable_names().into_iter().map(str::to_string).collect();
                 }
             }
             if let Some(at) = settle_at {
@@ -262,13 +236,7 @@ fn machine_thread(
 }
 
 /// A command that arrived while the machine slept through a wait.
-fn requeue(
-    vm: &mut Vm,
-    c: ToVm,
-    tx: &Sender<FromVm>,
-    printer: &Printer,
-    settle_at: &mut Option<Instant>,
-) {
+fn requeue(vm: &mut Vm, c: ToVm, tx: &Sender<FromVm>, printer: &Printer, settle_at: &mut Option<Instant>) {
     match c {
         ToVm::Line(text, n) => match vm.submit(&format!("<repl{n}>"), &text) {
             Ok(()) => {
@@ -279,10 +247,7 @@ fn requeue(
                 let _ = tx.send(FromVm::Compiled(Some((e.render(), e.is_incomplete()))));
             }
         },
-        ToVm::Stacks => {
-            let data: Vec<String> = vm.data_stack().iter().map(Value::repr).collect();
-            show(printer, format!("data: {}", data.join(" ")));
-        }
+        ToVm::Stacks => show(printer, stacks_report(vm)),
     }
 }
 
@@ -294,10 +259,7 @@ Type Back code and press Enter; it runs on top of whatever is running.
 
 pub fn main(opts: &Options) -> i32 {
     let b = builtins();
-    let names = Arc::new(Names {
-        builtins: completion_names(&b),
-        vars: Mutex::new(vec![]),
-    });
+    let names = Arc::new(Names { builtins: completion_names(&b), vars: Mutex::new(vec![]) });
     let mut rl: Editor<BackHelper, DefaultHistory> = match Editor::new() {
         Ok(rl) => rl,
         Err(e) => {
@@ -305,11 +267,8 @@ pub fn main(opts: &Options) -> i32 {
             return 2;
         }
     };
-    rl.set_helper(Some(BackHelper {
-        names: names.clone(),
-    }));
-    let history =
-        std::env::var_os("HOME").map(|h| std::path::PathBuf::from(h).join(".back_history"));
+    rl.set_helper(Some(BackHelper { names: names.clone() }));
+    let history = std::env::var_os("HOME").map(|h| std::path::PathBuf::from(h).join(".back_history"));
     if let Some(h) = &history {
         let _ = rl.load_history(h);
     }
@@ -353,13 +312,13 @@ pub fn main(opts: &Options) -> i32 {
     let mut entry: u64 = 0;
     let mut pending = String::new();
     loop {
-        let prompt = if pending.is_empty() {
-            "back> "
-        } else {
-            "....> "
-        };
+        let prompt = if pending.is_empty() { "back> " } else { "....> " };
         match rl.readline(prompt) {
             Ok(line) => {
+                // Every typed line goes into the history, REPL commands included.
+                if !line.trim().is_empty() {
+                    let _ = rl.add_history_entry(line.as_str());
+                }
                 if pending.is_empty() {
                     let t = line.trim();
                     if t == ":quit" || t == ":q" {
@@ -386,14 +345,7 @@ pub fn main(opts: &Options) -> i32 {
                         continue;
                     }
                 }
-                let text = if pending.is_empty() {
-                    line.clone()
-                } else {
-                    format!("{pending}\n{line}")
-                };
-                if !line.trim().is_empty() {
-                    let _ = rl.add_history_entry(line.as_str());
-                }
+                let text = if pending.is_empty() { line.clone() } else { format!("{pending}\n{line}") };
                 entry += 1;
                 // Reports of an earlier line that settled late are shown first.
                 while let Ok(FromVm::Settled(s)) = from_vm.try_recv() {

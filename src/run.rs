@@ -14,15 +14,12 @@ fn read_input(input: &Input) -> Result<(String, String), String> {
         Input::Expr(n, text) => Ok((format!("<e{n}>"), text.clone())),
         Input::Stdin => {
             let mut s = String::new();
-            std::io::stdin()
-                .read_to_string(&mut s)
-                .map_err(|e| format!("cannot read standard input: {e}"))?;
+            std::io::stdin().read_to_string(&mut s).map_err(|e| format!("cannot read standard input: {e}"))?;
             Ok(("<stdin>".into(), s))
         }
         Input::File(path) => {
             let bytes = std::fs::read(path).map_err(|e| format!("cannot read `{path}`: {e}"))?;
-            let text =
-                String::from_utf8(bytes).map_err(|_| format!("`{path}` is not UTF-8 text"))?;
+            let text = String::from_utf8(bytes).map_err(|_| format!("`{path}` is not UTF-8 text"))?;
             Ok((path.clone(), text))
         }
     }

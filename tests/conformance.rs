@@ -23,17 +23,9 @@ fn run_file(file: &str, text: &str) {
             _ => sections.push((section, t)),
         }
     }
-    assert!(
-        failures.is_empty(),
-        "{} conformance failures:\n{}",
-        failures.len(),
-        failures.join("\n")
-    );
+    assert!(failures.is_empty(), "{} conformance failures:\n{}", failures.len(), failures.join("\n"));
     for (section, body) in sections {
-        let name = format!(
-            "{file}__{}",
-            section.split(' ').next().unwrap_or("x").replace('.', "_")
-        );
+        let name = format!("{file}__{}", section.split(' ').next().unwrap_or("x").replace('.', "_"));
         insta::assert_snapshot!(name, body);
     }
 }

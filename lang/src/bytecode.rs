@@ -81,16 +81,8 @@ impl Chunk {
 }
 
 /// Lowers elements to ops. `spans` (one per element) are given for bodies compiled from source.
-pub fn lower(
-    builtins: &Builtins,
-    elems: &[Value],
-    spans: Option<&[Span]>,
-    source: Option<Rc<Source>>,
-) -> Chunk {
-    let mut c = Chunk {
-        source,
-        ..Chunk::default()
-    };
+pub fn lower(builtins: &Builtins, elems: &[Value], spans: Option<&[Span]>, source: Option<Rc<Source>>) -> Chunk {
+    let mut c = Chunk { source, ..Chunk::default() };
     let quote = builtins.core.quote.word;
     let mut i = 0;
     while i < elems.len() {
@@ -141,15 +133,8 @@ pub fn disassemble(chunk: &Chunk, title: &str, out: &mut String) {
                 if let Some(Value::Compound(cc)) = v {
                     nested.push((format!("{title}/{ip}"), cc.clone()));
                 }
-                let name = if matches!(op, Op::Quote(_)) {
-                    "quote"
-                } else {
-                    "push_const"
-                };
-                format!(
-                    "{name} #{k} {}",
-                    v.map(|v| v.short_repr()).unwrap_or_default()
-                )
+                let name = if matches!(op, Op::Quote(_)) { "quote" } else { "push_const" };
+                format!("{name} #{k} {}", v.map(|v| v.short_repr()).unwrap_or_default())
             }
             Op::DanglingQuote => "dangling_quote".to_string(),
             Op::Word(w) => format!("word {}", w.name),

@@ -43,15 +43,7 @@ struct Body {
 
 impl Body {
     fn new(kind: BodyKind, open: Span) -> Body {
-        Body {
-            kind,
-            open,
-            elems: vec![],
-            spans: vec![],
-            lits: vec![],
-            thread_data: None,
-            quote_pending: None,
-        }
+        Body { kind, open, elems: vec![], spans: vec![], lits: vec![], thread_data: None, quote_pending: None }
     }
 }
 
@@ -115,11 +107,7 @@ impl<'b> Compiler<'b> {
         if let Some(mut sp) = self.builtins.lookup(bare) {
             // Ein's punctuation spellings are input aliases only: they print as `[`, `]` and `'`.
             if matches!(bare, "oSB" | "cSB" | "slide") {
-                if let Some(primary) = self
-                    .builtins
-                    .word(sp.word)
-                    .and_then(|d| d.spellings.first())
-                {
+                if let Some(primary) = self.builtins.word(sp.word).and_then(|d| d.spellings.first()) {
                     sp = primary;
                 }
             }
@@ -140,7 +128,12 @@ impl<'b> Compiler<'b> {
         if is_identifier(bare) {
             return self.push(Value::Symbol(intern(bare)), span, Lit::Other);
         }
-        Err(self.err(K::InvalidToken, format!("invalid token `{bare}`"), span))
+        let mut e = self.err(K::InvalidToken, format!("invalid token `{bare}`"), span);
+        let names = self.builtins.all_names();
+        if let Some(m) = crate::suggest::close_match(bare, &names) {
+            e.help = Some(format!("did you mean `{m}`?"));
+        }
+        Err(e)
     }
 
     fn dangling_check(&self, span: Span) -> Result<(), CompileError> {
@@ -168,11 +161,7 @@ impl<'b> Compiler<'b> {
             return Err(self.err(K::MisplacedBar, format!("`{bare}` outside `{{ }}`"), span));
         }
         if b.thread_data.is_some() {
-            return Err(self.err(
-                K::MisplacedBar,
-                format!("second `{bare}` in one thread"),
-                span,
-            ));
+            return Err(self.err(K::MisplacedBar, format!("second `{bare}` in one thread"), span));
         }
         let data = std::mem::take(&mut b.elems);
         let spans = std::mem::take(&mut b.spans);
@@ -190,19 +179,11 @@ impl<'b> Compiler<'b> {
             Some(b) => b,
             None => return Err(self.err(K::Unmatched, format!("unmatched `{bare}`"), span)),
         };
-        let whole = Span {
-            start: body.open.start,
-            end: span.end,
-        };
+        let whole = Span { start: body.open.start, end: span.end };
         match kind {
             BodyKind::Paren => {
                 let comp = Compound::new(body.elems);
-                let chunk = lower(
-                    self.builtins,
-                    &comp.elems,
-                    Some(&body.spans),
-                    Some(self.source.clone()),
-                );
+                let chunk = lower(self.builtins, &comp.elems, Some(&body.spans), Some(self.source.clone()));
                 let _ = comp.chunk.set(chunk);
                 self.push(Value::Compound(Rc::new(comp)), whole, Lit::Compound)
             }
@@ -211,10 +192,7 @@ impl<'b> Compiler<'b> {
                     Some((data, _)) => (data, body.elems),
                     None => (body.elems, vec![]),
                 };
-                let t = Thread {
-                    data,
-                    code: code.into(),
-                };
+                let t = Thread { data, code: code.into() };
                 self.push(Value::Thread(Rc::new(t)), whole, Lit::Other)
             }
         }
@@ -230,12 +208,7 @@ impl<'b> Compiler<'b> {
                 let n = b.elems.len();
                 let is_ee = ee.is_some_and(|s| s.word == w.word);
                 let is_arm = arm.is_some_and(|s| s.word == w.word);
-                if (is_ee || is_arm)
-                    && n >= 7
-                    && b.lits[n - 7..]
-                        .iter()
-                        .all(|&(l, op)| l == Lit::Number && !op)
-                {
+                if (is_ee || is_arm) && n >= 7 && b.lits[n - 7..].iter().all(|&(l, op)| l == Lit::Number && !op) {
                     let mut f = [0.0f64; 7];
                     for (slot, e) in f.iter_mut().zip(&b.elems[n - 7..]) {
                         *slot = e.as_f64().unwrap_or(0.0);
@@ -244,16 +217,9 @@ impl<'b> Compiler<'b> {
                     b.elems.truncate(n - 7);
                     b.spans.truncate(n - 7);
                     b.lits.truncate(n - 7);
-                    let pose = if is_ee {
-                        Value::EePose(Rc::new(f))
-                    } else {
-                        Value::ArmPose(Rc::new(f))
-                    };
+                    let pose = if is_ee { Value::EePose(Rc::new(f)) } else { Value::ArmPose(Rc::new(f)) };
                     b.elems.push(pose);
-                    b.spans.push(Span {
-                        start,
-                        end: span.end,
-                    });
+                    b.spans.push(Span { start, end: span.end });
                     b.lits.push((Lit::Other, false));
                     return Ok(());
                 }
@@ -262,25 +228,15 @@ impl<'b> Compiler<'b> {
                     && b.lits[n - 2] == (Lit::Compound, false)
                     && b.lits[n - 1] == (Lit::Str, false)
                 {
-                    if let (Some(Value::Compound(c)), Some(Value::Str(h))) =
-                        (b.elems.get(n - 2), b.elems.get(n - 1))
-                    {
+                    if let (Some(Value::Compound(c)), Some(Value::Str(h))) = (b.elems.get(n - 2), b.elems.get(n - 1)) {
                         let help = if h.is_empty() { None } else { Some(h.clone()) };
-                        let folded = Compound {
-                            help,
-                            depth: c.depth,
-                            elems: c.elems.clone(),
-                            chunk: c.chunk.clone(),
-                        };
+                        let folded = Compound { help, depth: c.depth, elems: c.elems.clone(), chunk: c.chunk.clone() };
                         let start = b.spans[n - 2].start;
                         b.elems.truncate(n - 2);
                         b.spans.truncate(n - 2);
                         b.lits.truncate(n - 2);
                         b.elems.push(Value::Compound(Rc::new(folded)));
-                        b.spans.push(Span {
-                            start,
-                            end: span.end,
-                        });
+                        b.spans.push(Span { start, end: span.end });
                         b.lits.push((Lit::Other, false));
                         return Ok(());
                     }
@@ -300,42 +256,16 @@ impl<'b> Compiler<'b> {
         if self.bodies.len() > 1 {
             let b = self.top();
             let (open, what) = (b.open, if b.kind == BodyKind::Paren { "(" } else { "{" });
-            let text = self
-                .source
-                .text
-                .get(open.start as usize..open.end as usize)
-                .unwrap_or(what)
-                .to_string();
-            return Err(self.err(
-                K::Incomplete,
-                format!("incomplete input: `{text}` is not closed"),
-                open,
-            ));
+            let text = self.source.text.get(open.start as usize..open.end as usize).unwrap_or(what).to_string();
+            return Err(self.err(K::Incomplete, format!("incomplete input: `{text}` is not closed"), open));
         }
         if let Some(&open) = self.open_brackets.last() {
-            let text = self
-                .source
-                .text
-                .get(open.start as usize..open.end as usize)
-                .unwrap_or("[")
-                .to_string();
-            return Err(self.err(
-                K::Incomplete,
-                format!("incomplete input: `{text}` is not closed"),
-                open,
-            ));
+            let text = self.source.text.get(open.start as usize..open.end as usize).unwrap_or("[").to_string();
+            return Err(self.err(K::Incomplete, format!("incomplete input: `{text}` is not closed"), open));
         }
-        let b = self
-            .bodies
-            .pop()
-            .unwrap_or_else(|| Body::new(BodyKind::Top, Span::default()));
+        let b = self.bodies.pop().unwrap_or_else(|| Body::new(BodyKind::Top, Span::default()));
         let comp = Compound::new(b.elems);
-        let chunk = lower(
-            self.builtins,
-            &comp.elems,
-            Some(&b.spans),
-            Some(self.source.clone()),
-        );
+        let chunk = lower(self.builtins, &comp.elems, Some(&b.spans), Some(self.source.clone()));
         let _ = comp.chunk.set(chunk);
         Ok(Rc::new(comp))
     }
@@ -353,26 +283,11 @@ pub fn parse_number(tok: &str) -> Result<Option<Value>, String> {
     let body = tok.strip_prefix(['+', '-']).unwrap_or(tok);
     let lower = body.to_ascii_lowercase();
     if matches!(lower.as_str(), "inf" | "infinity" | "nan") {
-        let v: f64 = if lower == "nan" {
-            f64::NAN
-        } else {
-            f64::INFINITY
-        };
-        return Ok(Some(Value::Double(
-            if tok.starts_with('-') && lower != "nan" {
-                -v
-            } else {
-                v
-            },
-        )));
+        let v: f64 = if lower == "nan" { f64::NAN } else { f64::INFINITY };
+        return Ok(Some(Value::Double(if tok.starts_with('-') && lower != "nan" { -v } else { v })));
     }
     let bytes = body.as_bytes();
-    let digits = |from: usize| {
-        bytes[from..]
-            .iter()
-            .take_while(|b| b.is_ascii_digit())
-            .count()
-    };
+    let digits = |from: usize| bytes[from..].iter().take_while(|b| b.is_ascii_digit()).count();
     let int_len = digits(0);
     let mut i = int_len;
     let mut frac_len = 0;
@@ -436,9 +351,7 @@ mod tests {
         assert_eq!(num("-NaN"), "nan");
         assert_eq!(num("9223372036854775808"), "9.223372036854776e18");
         assert_eq!(num("1e400"), "number `1e400` is out of range");
-        for bad in [
-            "0x10", "1_000", "1e", ".", "e5", "infinite", "nanny", "1abc", "-", "+",
-        ] {
+        for bad in ["0x10", "1_000", "1e", ".", "e5", "infinite", "nanny", "1abc", "-", "+"] {
             assert_eq!(num(bad), "-", "{bad}");
         }
     }

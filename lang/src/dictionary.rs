@@ -47,12 +47,7 @@ pub fn intern(name: &str) -> SymbolId {
 pub fn symbol_name(id: SymbolId) -> &'static str {
     match interner().read() {
         Ok(i) => i.names.get(id.0 as usize).copied().unwrap_or("?"),
-        Err(p) => p
-            .into_inner()
-            .names
-            .get(id.0 as usize)
-            .copied()
-            .unwrap_or("?"),
+        Err(p) => p.into_inner().names.get(id.0 as usize).copied().unwrap_or("?"),
     }
 }
 

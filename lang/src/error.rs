@@ -25,23 +25,13 @@ pub struct CompileError {
     pub kind: CompileErrorKind,
     pub message: String,
     pub location: Location,
+    /// An extra `help: …` line (a close match for an invalid token).
+    pub help: Option<String>,
 }
 
 impl CompileError {
-    pub fn new(
-        kind: CompileErrorKind,
-        message: impl Into<String>,
-        source: &Rc<Source>,
-        span: Span,
-    ) -> Self {
-        CompileError {
-            kind,
-            message: message.into(),
-            location: Location {
-                source: source.clone(),
-                span,
-            },
-        }
+    pub fn new(kind: CompileErrorKind, message: impl Into<String>, source: &Rc<Source>, span: Span) -> Self {
+        CompileError { kind, message: message.into(), location: Location { source: source.clone(), span }, help: None }
     }
 
     pub fn is_incomplete(&self) -> bool {
@@ -52,6 +42,9 @@ impl CompileError {
     pub fn render(&self) -> String {
         let mut out = format!("syntax error: {}\n", self.message);
         render_location(&mut out, Some(&self.location));
+        if let Some(h) = &self.help {
+            out.push_str(&format!("help: {h}\n"));
+        }
         out
     }
 }
@@ -78,13 +71,7 @@ pub struct RuntimeError {
 
 impl RuntimeError {
     pub fn new(message: impl Into<String>) -> Self {
-        RuntimeError {
-            message: message.into(),
-            help: None,
-            location: None,
-            trace: Vec::new(),
-            thread: None,
-        }
+        RuntimeError { message: message.into(), help: None, location: None, trace: Vec::new(), thread: None }
     }
 
     pub fn with_help(mut self, help: impl Into<String>) -> Self {
@@ -179,9 +166,7 @@ fn render_location(out: &mut String, loc: Option<&Location>) {
         .source
         .text
         .get(loc.span.start as usize..loc.span.end as usize)
-        .map_or(1, |t| {
-            t.split('\n').next().unwrap_or("").chars().count().max(1)
-        });
+        .map_or(1, |t| t.split('\n').next().unwrap_or("").chars().count().max(1));
     let avail = text.chars().count().saturating_sub(col - 1).max(1);
     out.push_str(&format!(
         "{pad} |\n{num} | {text}\n{pad} | {}{}\n",
@@ -189,3 +174,14 @@ fn render_location(out: &mut String, loc: Option<&Location>) {
         "^".repeat(token_chars.min(avail))
     ));
 }
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::Compile(e) => write!(f, "syntax error: {e}"),
+            Error::Runtime(e) => write!(f, "error: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}

@@ -66,6 +66,7 @@ impl Vm {
                     }
                 }
                 Tick::Error(e) => return Err(e.into()),
+                Tick::Idle | Tick::Paused if self.has_mail() => {}
                 t => return Ok(t),
             }
         }
@@ -79,11 +80,7 @@ impl Vm {
 }
 
 /// The `--disasm` listing of a program and of every compound in it.
-pub fn disassemble_program(
-    builtins: &Builtins,
-    source_name: &str,
-    text: &str,
-) -> Result<String, CompileError> {
+pub fn disassemble_program(builtins: &Builtins, source_name: &str, text: &str) -> Result<String, CompileError> {
     let comp = compile(builtins, Source::new(source_name, text))?;
     let mut out = String::new();
     if let Some(ch) = comp.chunk_if_built() {

@@ -45,20 +45,14 @@ impl PostOffice {
     }
 
     pub fn has(&self, name: &str) -> bool {
-        self.boxes
-            .lock()
-            .map(|b| b.contains_key(name))
-            .unwrap_or(false)
+        self.boxes.lock().map(|b| b.contains_key(name)).unwrap_or(false)
     }
 
     /// Queues `text` for machine `to`; the error is the message of §5.2.
     pub fn send(&self, from: &str, to: &str, text: &str) -> Result<(), String> {
         if let Ok(mut b) = self.boxes.lock() {
             if let Some(q) = b.get_mut(to) {
-                q.push_back(Mail {
-                    from: from.to_string(),
-                    text: text.to_string(),
-                });
+                q.push_back(Mail { from: from.to_string(), text: text.to_string() });
                 return Ok(());
             }
         }
@@ -67,27 +61,19 @@ impl PostOffice {
                 return route(from, to, text);
             }
         }
-        Err(format!(
-            "`sendProgram`: no machine named `{to}` in this process"
-        ))
+        Err(format!("`sendProgram`: no machine named `{to}` in this process"))
     }
 
     /// Takes every text waiting for `name`, in arrival order.
     pub fn take(&self, name: &str) -> Vec<Mail> {
         match self.boxes.lock() {
-            Ok(mut b) => b
-                .get_mut(name)
-                .map(|q| q.drain(..).collect())
-                .unwrap_or_default(),
+            Ok(mut b) => b.get_mut(name).map(|q| q.drain(..).collect()).unwrap_or_default(),
             Err(_) => vec![],
         }
     }
 
     pub fn pending(&self, name: &str) -> bool {
-        self.boxes
-            .lock()
-            .map(|b| b.get(name).is_some_and(|q| !q.is_empty()))
-            .unwrap_or(false)
+        self.boxes.lock().map(|b| b.get(name).is_some_and(|q| !q.is_empty())).unwrap_or(false)
     }
 }
 
@@ -100,11 +86,7 @@ pub struct Host {
 
 impl Host {
     pub fn new(builtins: Arc<Builtins>) -> Host {
-        Host {
-            builtins,
-            post: PostOffice::new(),
-            machines: vec![],
-        }
+        Host { builtins, post: PostOffice::new(), machines: vec![] }
     }
 
     /// Adds a machine named `name`; returns its index.
@@ -145,20 +127,16 @@ impl Host {
         let mut all = vec![];
         for _ in 0..max_rounds {
             let events = self.round();
-            let busy = events.iter().any(|(_, e)| {
-                matches!(
-                    e,
-                    HostEvent::Tick(Tick::Yielded | Tick::Budget | Tick::Waiting(_))
-                )
-            }) || self.machines.iter().any(|m| self.post.pending(m.name()));
+            let busy = events
+                .iter()
+                .any(|(_, e)| matches!(e, HostEvent::Tick(Tick::Yielded | Tick::Budget | Tick::Waiting(_))))
+                || self.machines.iter().any(|m| self.post.pending(m.name()));
             let waiting = events.iter().filter_map(|(_, e)| match e {
                 HostEvent::Tick(Tick::Waiting(t)) => Some(*t),
                 _ => None,
             });
             let soonest = waiting.fold(f64::INFINITY, f64::min);
-            let runnable = events
-                .iter()
-                .any(|(_, e)| matches!(e, HostEvent::Tick(Tick::Yielded | Tick::Budget)));
+            let runnable = events.iter().any(|(_, e)| matches!(e, HostEvent::Tick(Tick::Yielded | Tick::Budget)));
             all.extend(events);
             if !busy {
                 break;

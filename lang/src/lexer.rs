@@ -37,9 +37,7 @@ enum Raw {
     #[token("/*", lex_comment)]
     Comment,
     /// Any other run of non-whitespace: it may not start with `"`, nor with `/*`.
-    #[regex(
-        r#"/|/[^ \t\n\r\x0C\x0B*][^ \t\n\r\x0C\x0B]*|[^ \t\n\r\x0C\x0B"/][^ \t\n\r\x0C\x0B]*"#
-    )]
+    #[regex(r#"/|/[^ \t\n\r\x0C\x0B*][^ \t\n\r\x0C\x0B]*|[^ \t\n\r\x0C\x0B"/][^ \t\n\r\x0C\x0B]*"#)]
     Bare,
 }
 
@@ -74,10 +72,7 @@ fn lex_string(lex: &mut logos::Lexer<Raw>) -> Result<String, LexFault> {
                 Some((_, '"')) => out.push('"'),
                 Some((_, '\\')) => out.push('\\'),
                 Some((_, other)) => {
-                    return Err(LexFault::UnknownEscape {
-                        at: open + 1 + i,
-                        esc: format!("\\{other}"),
-                    })
+                    return Err(LexFault::UnknownEscape { at: open + 1 + i, esc: format!("\\{other}") })
                 }
                 None => break,
             },
@@ -111,11 +106,7 @@ pub enum Token<'a> {
 /// Lexes the whole text, stopping at the first error.
 pub fn lex<'a>(source: &Rc<Source>, text: &'a str) -> Result<Vec<(Token<'a>, Span)>, CompileError> {
     // A leading byte-order mark is ignored (§2.1).
-    let bom = if text.starts_with('\u{feff}') {
-        '\u{feff}'.len_utf8()
-    } else {
-        0
-    };
+    let bom = if text.starts_with('\u{feff}') { '\u{feff}'.len_utf8() } else { 0 };
     let body = &text[bom..];
     let mut lexer = Raw::lexer(body);
     let mut out = Vec::new();
@@ -138,26 +129,18 @@ pub fn lex<'a>(source: &Rc<Source>, text: &'a str) -> Result<Vec<(Token<'a>, Spa
                         format!("unknown escape `{esc}` in string"),
                         Span::new(o + bom, o + bom + esc.len()),
                     ),
-                    LexFault::NotSeparated { at: o } => (
-                        NotSeparated,
-                        "string must be followed by whitespace".to_string(),
-                        at(o),
-                    ),
-                    LexFault::UnterminatedString { at: o } => (
-                        Incomplete,
-                        "incomplete input: unterminated string".to_string(),
-                        at(o),
-                    ),
+                    LexFault::NotSeparated { at: o } => {
+                        (NotSeparated, "string must be followed by whitespace".to_string(), at(o))
+                    }
+                    LexFault::UnterminatedString { at: o } => {
+                        (Incomplete, "incomplete input: unterminated string".to_string(), at(o))
+                    }
                     LexFault::UnterminatedComment { at: o } => (
                         Incomplete,
                         "incomplete input: unterminated comment".to_string(),
                         Span::new(o + bom, o + bom + 2),
                     ),
-                    LexFault::Unrecognised => (
-                        InvalidToken,
-                        format!("invalid token `{}`", lexer.slice()),
-                        span,
-                    ),
+                    LexFault::Unrecognised => (InvalidToken, format!("invalid token `{}`", lexer.slice()), span),
                 };
                 let msg = if kind == NotSeparated && body[r.start..].starts_with("/*") {
                     "comment must be followed by whitespace".to_string()
@@ -177,22 +160,14 @@ mod tests {
 
     fn toks(s: &str) -> Vec<Token<'_>> {
         let src = Source::new("t", s);
-        lex(&src, s)
-            .map(|v| v.into_iter().map(|(t, _)| t).collect())
-            .unwrap_or_default()
+        lex(&src, s).map(|v| v.into_iter().map(|(t, _)| t).collect()).unwrap_or_default()
     }
 
     #[test]
     fn bare_and_strings() {
         assert_eq!(
             toks("1 a/b / \"x y\" /* c */ z"),
-            vec![
-                Token::Bare("1"),
-                Token::Bare("a/b"),
-                Token::Bare("/"),
-                Token::Str("x y".into()),
-                Token::Bare("z")
-            ]
+            vec![Token::Bare("1"), Token::Bare("a/b"), Token::Bare("/"), Token::Str("x y".into()), Token::Bare("z")]
         );
         assert_eq!(toks("abc\"def"), vec![Token::Bare("abc\"def")]);
         assert_eq!(toks("*/"), vec![Token::Bare("*/")]);
@@ -203,29 +178,14 @@ mod tests {
     fn errors() {
         let e = |s: &str| {
             let src = Source::new("t", s);
-            lex(&src, s)
-                .err()
-                .map(|e| (e.kind, e.message, e.location.span.start))
+            lex(&src, s).err().map(|e| (e.kind, e.message, e.location.span.start))
         };
         assert_eq!(
             e("1 \"a\\qb\""),
-            Some((
-                CompileErrorKind::UnknownEscape,
-                "unknown escape `\\q` in string".into(),
-                4
-            ))
+            Some((CompileErrorKind::UnknownEscape, "unknown escape `\\q` in string".into(), 4))
         );
-        assert_eq!(
-            e("\"a\"\"b\"").map(|x| x.0),
-            Some(CompileErrorKind::NotSeparated)
-        );
-        assert_eq!(
-            e("1 \"abc").map(|x| (x.0, x.2)),
-            Some((CompileErrorKind::Incomplete, 2))
-        );
-        assert_eq!(
-            e("/* x").map(|x| x.1),
-            Some("incomplete input: unterminated comment".to_string())
-        );
+        assert_eq!(e("\"a\"\"b\"").map(|x| x.0), Some(CompileErrorKind::NotSeparated));
+        assert_eq!(e("1 \"abc").map(|x| (x.0, x.2)), Some((CompileErrorKind::Incomplete, 2)));
+        assert_eq!(e("/* x").map(|x| x.1), Some("incomplete input: unterminated comment".to_string()));
     }
 }

@@ -58,23 +58,11 @@ impl Default for Registry {
 impl Registry {
     /// A registry holding the core words of the language.
     pub fn new() -> Registry {
-        let mut r = Registry {
-            words: vec![],
-            by_name: HashMap::new(),
-            sources: vec![],
-            pack: "core".into(),
-        };
+        let mut r = Registry { words: vec![], by_name: HashMap::new(), sources: vec![], pack: "core".into() };
         for p in crate::vm::prims::all() {
             let f = p.f;
             // Core names are distinct by construction (a test checks it).
-            let _ = r.add(
-                p.name,
-                p.aliases.to_vec(),
-                p.effect.into(),
-                p.doc.into(),
-                Arc::new(f),
-                p.fast,
-            );
+            let _ = r.add(p.name, p.aliases.to_vec(), p.effect.into(), p.doc.into(), Arc::new(f), p.fast);
         }
         r
     }
@@ -107,14 +95,7 @@ impl Registry {
     pub fn prims(&mut self, table: &[Prim]) -> Result<(), RegistryError> {
         for p in table {
             let f = p.f;
-            self.add(
-                p.name,
-                p.aliases.to_vec(),
-                p.effect.into(),
-                p.doc.into(),
-                Arc::new(f),
-                p.fast,
-            )?;
+            self.add(p.name, p.aliases.to_vec(), p.effect.into(), p.doc.into(), Arc::new(f), p.fast)?;
         }
         Ok(())
     }
@@ -140,54 +121,30 @@ impl Registry {
                 return Err(RegistryError(format!("duplicate word name `{n}`")));
             }
             let bad = n.is_empty()
-                || n.chars()
-                    .any(|c| matches!(c, ' ' | '\t' | '\n' | '\r' | '\x0C' | '\x0B' | '"'))
+                || n.chars().any(|c| matches!(c, ' ' | '\t' | '\n' | '\r' | '\x0C' | '\x0B' | '"'))
                 || n.starts_with("/*")
-                || matches!(
-                    *n,
-                    "(" | ")" | "{" | "}" | "|B" | "oP" | "cP" | "oB" | "cB" | "sB" | "*/"
-                )
+                || matches!(*n, "(" | ")" | "{" | "}" | "|B" | "oP" | "cP" | "oB" | "cB" | "sB" | "*/")
                 || !matches!(crate::compiler::parse_number(n), Ok(None));
             if bad {
                 return Err(RegistryError(format!("`{n}` cannot be the name of a word")));
             }
         }
         let leak = |n: &str| -> &'static str { Box::leak(n.to_string().into_boxed_str()) };
-        let spellings: Vec<&'static Spelling> = names
-            .iter()
-            .map(|n| {
-                &*Box::leak(Box::new(Spelling {
-                    word: id,
-                    name: leak(n),
-                }))
-            })
-            .collect();
+        let spellings: Vec<&'static Spelling> =
+            names.iter().map(|n| &*Box::leak(Box::new(Spelling { word: id, name: leak(n) }))).collect();
         for s in &spellings {
             self.by_name.insert(s.name, s);
         }
         let name: &'static str = spellings[0].name;
         let aliases = spellings[1..].iter().map(|s| s.name).collect();
-        self.words.push(WordDef {
-            name,
-            aliases,
-            effect,
-            doc,
-            pack: self.pack.clone(),
-            native,
-            fast,
-            spellings,
-        });
+        self.words.push(WordDef { name, aliases, effect, doc, pack: self.pack.clone(), native, fast, spellings });
         Ok(())
     }
 
     /// Freezes the table. Fails only if a core word the VM needs is missing.
     pub fn finish(self) -> Result<Arc<Builtins>, RegistryError> {
-        let get = |n: &str| {
-            self.by_name
-                .get(n)
-                .copied()
-                .ok_or_else(|| RegistryError(format!("core word `{n}` missing")))
-        };
+        let get =
+            |n: &str| self.by_name.get(n).copied().ok_or_else(|| RegistryError(format!("core word `{n}` missing")));
         let core = CoreWords {
             quote: get("'")?,
             open: get("[")?,
@@ -206,12 +163,7 @@ impl Registry {
             plus: get("+")?,
             times: get("*")?,
         };
-        Ok(Arc::new(Builtins {
-            words: self.words,
-            by_name: self.by_name,
-            sources: self.sources,
-            core,
-        }))
+        Ok(Arc::new(Builtins { words: self.words, by_name: self.by_name, sources: self.sources, core }))
     }
 }
 
@@ -241,14 +193,7 @@ impl WordBuilder<'_> {
         F: Fn(&mut Ctx) -> Result<(), RuntimeError> + Send + Sync + 'static,
     {
         let aliases: Vec<&str> = self.aliases.iter().map(String::as_str).collect();
-        self.reg.add(
-            &self.name,
-            aliases,
-            self.effect,
-            self.doc,
-            Arc::new(f),
-            None,
-        )
+        self.reg.add(&self.name, aliases, self.effect, self.doc, Arc::new(f), None)
     }
 }
 
@@ -256,27 +201,11 @@ impl WordBuilder<'_> {
 /// forms of §7.3 inside a thread).
 #[derive(Debug)]
 pub(crate) enum Control {
-    While {
-        cond: Rc<Compound>,
-        body: Rc<Compound>,
-        collapsed: bool,
-    },
-    Replicate {
-        x: Value,
-        n: i64,
-    },
-    Map {
-        list: Rc<Compound>,
-        f: Value,
-    },
-    Filter {
-        list: Rc<Compound>,
-        p: Value,
-    },
-    Time {
-        x: Value,
-        t0: f64,
-    },
+    While { cond: Rc<Compound>, body: Rc<Compound>, collapsed: bool },
+    Replicate { x: Value, n: i64 },
+    Map { list: Rc<Compound>, f: Value },
+    Filter { list: Rc<Compound>, p: Value },
+    Time { x: Value, t0: f64 },
     Call(Rc<Compound>),
 }
 
@@ -310,15 +239,11 @@ impl Extensions {
     }
 
     pub fn get<T: Any>(&self) -> Option<&T> {
-        self.map
-            .get(&std::any::TypeId::of::<T>())
-            .and_then(|b| b.downcast_ref())
+        self.map.get(&std::any::TypeId::of::<T>()).and_then(|b| b.downcast_ref())
     }
 
     pub fn get_mut<T: Any>(&mut self) -> Option<&mut T> {
-        self.map
-            .get_mut(&std::any::TypeId::of::<T>())
-            .and_then(|b| b.downcast_mut())
+        self.map.get_mut(&std::any::TypeId::of::<T>()).and_then(|b| b.downcast_mut())
     }
 }
 
@@ -355,10 +280,7 @@ impl<'a> Ctx<'a> {
 
     /// The value `i` places below the top (0 is the top).
     pub fn peek(&self, i: usize) -> Option<&Value> {
-        self.stack
-            .len()
-            .checked_sub(i + 1)
-            .and_then(|k| self.stack.get(k))
+        self.stack.len().checked_sub(i + 1).and_then(|k| self.stack.get(k))
     }
 
     /// The whole stack, bottom first (for words such as `depth`).
@@ -369,11 +291,7 @@ impl<'a> Ctx<'a> {
     /// `stack underflow: `W` needs N values, found M` unless n values are there.
     pub fn need(&self, n: usize) -> Result<(), RuntimeError> {
         if self.stack.len() < n {
-            let vals = if n == 1 {
-                "value".to_string()
-            } else {
-                "values".to_string()
-            };
+            let vals = if n == 1 { "value".to_string() } else { "values".to_string() };
             return Err(RuntimeError::new(format!(
                 "stack underflow: `{}` needs {n} {vals}, found {}",
                 self.word.name,
@@ -392,15 +310,8 @@ impl<'a> Ctx<'a> {
     /// `` `W` expected DESC, found R1 and R2 `` for the top `n` values.
     pub fn type_error(&self, desc: &str, n: usize) -> RuntimeError {
         let k = n.min(self.stack.len());
-        let reprs: Vec<String> = self.stack[self.stack.len() - k..]
-            .iter()
-            .map(Value::short_repr)
-            .collect();
-        RuntimeError::new(format!(
-            "`{}` expected {desc}, found {}",
-            self.word.name,
-            list_and(&reprs)
-        ))
+        let reprs: Vec<String> = self.stack[self.stack.len() - k..].iter().map(Value::short_repr).collect();
+        RuntimeError::new(format!("`{}` expected {desc}, found {}", self.word.name, list_and(&reprs)))
     }
 
     /// `` `W`: MESSAGE ``
@@ -411,9 +322,7 @@ impl<'a> Ctx<'a> {
     /// Pops one value (an underflow error if there is none).
     pub fn pop(&mut self) -> Result<Value, RuntimeError> {
         self.need(1)?;
-        self.stack
-            .pop()
-            .ok_or_else(|| RuntimeError::internal("pop of an empty stack"))
+        self.stack.pop().ok_or_else(|| RuntimeError::internal("pop of an empty stack"))
     }
 
     /// Removes the top `n` values (after they have been checked).
@@ -439,23 +348,13 @@ impl<'a> Ctx<'a> {
     }
 
     /// Checks the top `n` values with `f` (None → the type error with `desc`), without popping.
-    pub fn check<T>(
-        &self,
-        n: usize,
-        desc: &str,
-        f: impl FnOnce(&[Value]) -> Option<T>,
-    ) -> Result<T, RuntimeError> {
+    pub fn check<T>(&self, n: usize, desc: &str, f: impl FnOnce(&[Value]) -> Option<T>) -> Result<T, RuntimeError> {
         let a = self.args(n)?;
         f(a).ok_or_else(|| self.type_error(desc, n))
     }
 
     /// Like [`Ctx::check`], then pops the `n` values.
-    pub fn take<T>(
-        &mut self,
-        n: usize,
-        desc: &str,
-        f: impl FnOnce(&[Value]) -> Option<T>,
-    ) -> Result<T, RuntimeError> {
+    pub fn take<T>(&mut self, n: usize, desc: &str, f: impl FnOnce(&[Value]) -> Option<T>) -> Result<T, RuntimeError> {
         let t = self.check(n, desc, f)?;
         self.drop_args(n);
         Ok(t)
@@ -503,15 +402,9 @@ impl<'a> Ctx<'a> {
     /// Pops the values above the nearest `endArgs` marker and the marker; top value first (§6.11).
     pub fn pop_variadic(&mut self) -> Result<Vec<Value>, RuntimeError> {
         let marker = self.builtins.core.end_args.word;
-        let pos = self
-            .stack
-            .iter()
-            .rposition(|v| matches!(v, Value::Word(w) if w.word == marker));
+        let pos = self.stack.iter().rposition(|v| matches!(v, Value::Word(w) if w.word == marker));
         let Some(pos) = pos else {
-            return Err(RuntimeError::new(format!(
-                "`{}` found no `endArgs` on the stack",
-                self.word.name
-            )));
+            return Err(RuntimeError::new(format!("`{}` found no `endArgs` on the stack", self.word.name)));
         };
         let mut vals: Vec<Value> = self.stack.drain(pos..).skip(1).collect();
         vals.reverse();
@@ -527,19 +420,11 @@ impl<'a> Ctx<'a> {
     /// again on later ticks (re-run with those values pushed back) until it finishes or fails.
     /// With a deadline the tick ends `Waiting(t)`, otherwise `Yielded`.
     pub fn wait(&mut self, args: usize, deadline: Option<f64>) {
-        self.effect = Effect::Pending {
-            args: args.min(self.stack.len()),
-            deadline,
-            spin: false,
-        };
+        self.effect = Effect::Pending { args: args.min(self.stack.len()), deadline, spin: false };
     }
 
     pub(crate) fn spin(&mut self, args: usize) {
-        self.effect = Effect::Pending {
-            args: args.min(self.stack.len()),
-            deadline: None,
-            spin: true,
-        };
+        self.effect = Effect::Pending { args: args.min(self.stack.len()), deadline: None, spin: true };
     }
 
     pub(crate) fn control(&mut self, c: Control) {

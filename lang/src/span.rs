@@ -11,10 +11,7 @@ pub struct Source {
 
 impl Source {
     pub fn new(name: impl Into<String>, text: impl Into<String>) -> Rc<Source> {
-        Rc::new(Source {
-            name: name.into(),
-            text: text.into(),
-        })
+        Rc::new(Source { name: name.into(), text: text.into() })
     }
 
     /// 1-based line and column (in characters) of a byte offset.
@@ -29,11 +26,7 @@ impl Source {
 
     /// The text of the 1-based line `line`, without its line break.
     pub fn line_text(&self, line: usize) -> &str {
-        let l = self
-            .text
-            .split('\n')
-            .nth(line.saturating_sub(1))
-            .unwrap_or("");
+        let l = self.text.split('\n').nth(line.saturating_sub(1)).unwrap_or("");
         l.strip_suffix('\r').unwrap_or(l)
     }
 }
@@ -47,10 +40,7 @@ pub struct Span {
 
 impl Span {
     pub fn new(start: usize, end: usize) -> Span {
-        Span {
-            start: start.min(u32::MAX as usize) as u32,
-            end: end.min(u32::MAX as usize) as u32,
-        }
+        Span { start: start.min(u32::MAX as usize) as u32, end: end.min(u32::MAX as usize) as u32 }
     }
 }
 

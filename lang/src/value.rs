@@ -39,19 +39,11 @@ pub struct Compound {
 impl Compound {
     pub fn new(elems: Vec<Value>) -> Compound {
         let depth = 1 + elems.iter().map(Value::nesting).max().unwrap_or(0);
-        Compound {
-            elems,
-            help: None,
-            depth,
-            chunk: OnceCell::new(),
-        }
+        Compound { elems, help: None, depth, chunk: OnceCell::new() }
     }
 
     pub fn with_help(elems: Vec<Value>, help: Option<Rc<String>>) -> Compound {
-        Compound {
-            help,
-            ..Compound::new(elems)
-        }
+        Compound { help, ..Compound::new(elems) }
     }
 
     pub fn chunk_if_built(&self) -> Option<&Chunk> {
@@ -68,13 +60,7 @@ pub struct Thread {
 
 impl Thread {
     pub fn depth(&self) -> u32 {
-        1 + self
-            .data
-            .iter()
-            .chain(self.code.iter())
-            .map(Value::nesting)
-            .max()
-            .unwrap_or(0)
+        1 + self.data.iter().chain(self.code.iter()).map(Value::nesting).max().unwrap_or(0)
     }
 }
 
@@ -94,10 +80,7 @@ pub(crate) enum FileState {
 
 impl FileHandle {
     pub(crate) fn new(path: String, state: FileState) -> FileHandle {
-        FileHandle {
-            path,
-            state: RefCell::new(state),
-        }
+        FileHandle { path, state: RefCell::new(state) }
     }
 }
 
@@ -224,11 +207,7 @@ impl Value {
                     }
                     out.push_str(&format_double(*x));
                 }
-                out.push_str(if matches!(self, Value::EePose(_)) {
-                    " createEEPose"
-                } else {
-                    " createArmPose"
-                });
+                out.push_str(if matches!(self, Value::EePose(_)) { " createEEPose" } else { " createArmPose" });
             }
             Value::Thread(t) => {
                 out.push('{');
@@ -255,16 +234,13 @@ impl Value {
     pub fn equals(&self, other: &Value) -> bool {
         use Value::*;
         match (self, other) {
-            (Int(_) | Double(_), Int(_) | Double(_)) => {
-                num_cmp(self, other) == Some(Ordering::Equal)
-            }
+            (Int(_) | Double(_), Int(_) | Double(_)) => num_cmp(self, other) == Some(Ordering::Equal),
             (Str(a), Str(b)) => a == b,
             (Symbol(a), Symbol(b)) => a == b,
             (Word(a), Word(b)) => a.word == b.word,
             (Compound(a), Compound(b)) => {
                 Rc::ptr_eq(a, b)
-                    || (a.elems.len() == b.elems.len()
-                        && a.elems.iter().zip(&b.elems).all(|(x, y)| x.equals(y)))
+                    || (a.elems.len() == b.elems.len() && a.elems.iter().zip(&b.elems).all(|(x, y)| x.equals(y)))
             }
             (Thread(a), Thread(b)) => {
                 a.data.len() == b.data.len()
@@ -295,10 +271,9 @@ impl Value {
                     && a.data.iter().zip(&b.data).all(|(x, y)| x.identical(y))
                     && a.code.iter().zip(&b.code).all(|(x, y)| x.identical(y))
             }
-            (EePose(a), EePose(b)) | (ArmPose(a), ArmPose(b)) => a
-                .iter()
-                .zip(b.iter())
-                .all(|(x, y)| (x.is_nan() && y.is_nan()) || x.to_bits() == y.to_bits()),
+            (EePose(a), EePose(b)) | (ArmPose(a), ArmPose(b)) => {
+                a.iter().zip(b.iter()).all(|(x, y)| (x.is_nan() && y.is_nan()) || x.to_bits() == y.to_bits())
+            }
             _ => self.equals(other),
         }
     }
@@ -386,21 +361,9 @@ mod tests {
     #[test]
     fn exact_number_comparison() {
         let c = |a: Value, b: Value| num_cmp(&a, &b);
-        assert_eq!(
-            c(
-                Value::Int(9007199254740993),
-                Value::Double(9007199254740992.0)
-            ),
-            Some(Ordering::Greater)
-        );
-        assert_eq!(
-            c(Value::Double(2.5), Value::Int(2)),
-            Some(Ordering::Greater)
-        );
-        assert_eq!(
-            c(Value::Int(i64::MAX), Value::Double(9223372036854775808.0)),
-            Some(Ordering::Less)
-        );
+        assert_eq!(c(Value::Int(9007199254740993), Value::Double(9007199254740992.0)), Some(Ordering::Greater));
+        assert_eq!(c(Value::Double(2.5), Value::Int(2)), Some(Ordering::Greater));
+        assert_eq!(c(Value::Int(i64::MAX), Value::Double(9223372036854775808.0)), Some(Ordering::Less));
         assert_eq!(c(Value::Int(0), Value::Double(-0.0)), Some(Ordering::Equal));
         assert_eq!(c(Value::Int(1), Value::Double(f64::NAN)), None);
     }

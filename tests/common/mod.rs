@@ -56,19 +56,12 @@ pub fn run_program(program: &str, setup: impl FnOnce(&mut Vm)) -> Outcome {
     vm.set_output(Box::new(out.clone()));
     setup(&mut vm);
     let program = program.replace("⟨nl⟩", "\n").replace("⟨tab⟩", "\t");
-    let mut subs: Vec<String> = program
-        .split('⏎')
-        .map(|s| s.trim_matches(' ').to_string())
-        .collect();
+    let mut subs: Vec<String> = program.split('⏎').map(|s| s.trim_matches(' ').to_string()).collect();
     let mut outcome = Outcome::default();
     let mut i = 0;
     let mut pending = String::new();
     while i < subs.len() {
-        let text = if pending.is_empty() {
-            std::mem::take(&mut subs[i])
-        } else {
-            format!("{pending}\n{}", subs[i])
-        };
+        let text = if pending.is_empty() { std::mem::take(&mut subs[i]) } else { format!("{pending}\n{}", subs[i]) };
         pending.clear();
         outcome.errors.clear();
         let name = format!("<repl{}>", i + 1);
@@ -165,20 +158,11 @@ pub fn check(want: &str, got: &Outcome) -> Result<(), String> {
         }
     }
     let mut problems = vec![];
-    let out_ok = got.out.len() == want_out.len()
-        && got
-            .out
-            .iter()
-            .zip(&want_out)
-            .all(|(g, w)| matches_pattern(w, g));
+    let out_ok = got.out.len() == want_out.len() && got.out.iter().zip(&want_out).all(|(g, w)| matches_pattern(w, g));
     if !out_ok {
         problems.push(format!("output: want {want_out:?}, got {:?}", got.out));
     }
-    let first_lines: Vec<&str> = got
-        .errors
-        .iter()
-        .map(|e| e.lines().next().unwrap_or(""))
-        .collect();
+    let first_lines: Vec<&str> = got.errors.iter().map(|e| e.lines().next().unwrap_or("")).collect();
     match &want_err {
         Some(w) => {
             if first_lines.len() != 1 || !matches_pattern(w, first_lines[0]) {

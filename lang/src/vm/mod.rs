@@ -36,14 +36,8 @@ pub struct SystemClock {
 
 impl Default for SystemClock {
     fn default() -> Self {
-        let start_unix = SystemTime::now()
-            .duration_since(UNIX_EPOCH)
-            .map(|d| d.as_secs_f64())
-            .unwrap_or(0.0);
-        SystemClock {
-            start_unix,
-            start: Instant::now(),
-        }
+        let start_unix = SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_secs_f64()).unwrap_or(0.0);
+        SystemClock { start_unix, start: Instant::now() }
     }
 }
 
@@ -154,11 +148,8 @@ impl Machine {
     }
 
     pub(crate) fn refresh_attention(&mut self) {
-        self.attention = self.step_mode
-            || self.one_per_tick
-            || self.pause_req
-            || self.tick_end.is_some()
-            || self.interrupted;
+        self.attention =
+            self.step_mode || self.one_per_tick || self.pause_req || self.tick_end.is_some() || self.interrupted;
     }
 }
 
@@ -172,47 +163,13 @@ pub(crate) enum WhilePhase {
 
 /// One call-stack entry: a compiled body, or a native loop with a small state (§10).
 pub(crate) enum Frame {
-    Code {
-        comp: Rc<Compound>,
-        ip: u32,
-        label: Option<SymbolId>,
-        site: Option<Location>,
-        top: bool,
-    },
-    Replicate {
-        x: Value,
-        left: i64,
-        site: Option<Location>,
-    },
-    While {
-        cond: Rc<Compound>,
-        body: Rc<Compound>,
-        collapsed: bool,
-        phase: WhilePhase,
-        site: Option<Location>,
-    },
-    Map {
-        list: Rc<Compound>,
-        next: usize,
-        f: Value,
-        site: Option<Location>,
-    },
-    Filter {
-        list: Rc<Compound>,
-        next: usize,
-        p: Value,
-        checking: bool,
-        site: Option<Location>,
-    },
-    Time {
-        t0: f64,
-    },
-    Pending {
-        word: &'static Spelling,
-        args: Vec<Value>,
-        spin: bool,
-        site: Option<Location>,
-    },
+    Code { comp: Rc<Compound>, ip: u32, label: Option<SymbolId>, site: Option<Location>, top: bool },
+    Replicate { x: Value, left: i64, site: Option<Location> },
+    While { cond: Rc<Compound>, body: Rc<Compound>, collapsed: bool, phase: WhilePhase, site: Option<Location> },
+    Map { list: Rc<Compound>, next: usize, f: Value, site: Option<Location> },
+    Filter { list: Rc<Compound>, next: usize, p: Value, checking: bool, site: Option<Location> },
+    Time { t0: f64 },
+    Pending { word: &'static Spelling, args: Vec<Value>, spin: bool, site: Option<Location> },
 }
 
 /// A Back machine.
@@ -230,12 +187,7 @@ pub struct Vm {
 
 impl Vm {
     /// A machine with its own post office (sending to itself works).
-    pub fn with_compiler(
-        builtins: Arc<Builtins>,
-        name: &str,
-        compile: CompileFn,
-        post: Arc<PostOffice>,
-    ) -> Vm {
+    pub fn with_compiler(builtins: Arc<Builtins>, name: &str, compile: CompileFn, post: Arc<PostOffice>) -> Vm {
         post.register(name);
         Vm {
             data: Vec::with_capacity(256),
@@ -372,13 +324,7 @@ impl Vm {
             self.m.paused = true;
             return Ok(());
         }
-        self.frames.push(Frame::Code {
-            comp,
-            ip: 0,
-            label: None,
-            site: None,
-            top: true,
-        });
+        self.frames.push(Frame::Code { comp, ip: 0, label: None, site: None, top: true });
         Ok(())
     }
 
@@ -391,6 +337,11 @@ impl Vm {
             }
         }
         errs
+    }
+
+    /// True when programs from other machines wait in this machine's mailbox.
+    pub fn has_mail(&self) -> bool {
+        self.m.post.pending(&self.m.name)
     }
 
     /// Throws away both stacks (and with them any wait).
@@ -424,8 +375,7 @@ impl Vm {
             if self.data.len() > self.m.limits.data_stack {
                 let limit = self.m.limits.data_stack;
                 self.data.truncate(limit);
-                let e =
-                    RuntimeError::new(format!("data stack overflow (more than {limit} values)"));
+                let e = RuntimeError::new(format!("data stack overflow (more than {limit} values)"));
                 break Tick::Error(self.fail(e));
             }
             if self.m.attention {
@@ -476,23 +426,10 @@ impl Vm {
         }
         let mut trace = vec![];
         let held = self.held.take();
-        let cur = if self.cur_frame == usize::MAX {
-            held.as_ref()
-        } else {
-            None
-        };
+        let cur = if self.cur_frame == usize::MAX { held.as_ref() } else { None };
         for f in cur.into_iter().chain(self.frames.iter().rev()) {
-            if let Frame::Code {
-                label,
-                site,
-                top: false,
-                ..
-            } = f
-            {
-                trace.push(TraceEntry {
-                    name: label.map(|s| symbol_name(s).to_string()),
-                    called_at: site.clone(),
-                });
+            if let Frame::Code { label, site, top: false, .. } = f {
+                trace.push(TraceEntry { name: label.map(|s| symbol_name(s).to_string()), called_at: site.clone() });
             }
         }
         e.trace = trace;
@@ -511,10 +448,7 @@ impl Vm {
                 Frame::Code { comp, ip: next, .. } => {
                     let ch = comp.chunk.get()?;
                     let ip = ip.unwrap_or((*next as usize).saturating_sub(1));
-                    Some(Location {
-                        source: ch.source.clone()?,
-                        span: ch.span(ip)?,
-                    })
+                    Some(Location { source: ch.source.clone()?, span: ch.span(ip)? })
                 }
                 Frame::Replicate { site, .. }
                 | Frame::While { site, .. }
@@ -524,18 +458,11 @@ impl Vm {
                 Frame::Time { .. } => None,
             }
         };
-        let cur = if self.cur_frame == usize::MAX {
-            self.held.as_ref()
-        } else {
-            self.frames.get(self.cur_frame)
-        };
+        let cur = if self.cur_frame == usize::MAX { self.held.as_ref() } else { self.frames.get(self.cur_frame) };
         if let Some(l) = cur.and_then(|f| loc(f, Some(self.cur_ip))) {
             return Some(l);
         }
-        self.held
-            .iter()
-            .chain(self.frames.iter().rev())
-            .find_map(|f| loc(f, None))
+        self.held.iter().chain(self.frames.iter().rev()).find_map(|f| loc(f, None))
     }
 
     /// The location to remember for a native frame or pending word: the op that created it.
@@ -639,13 +566,7 @@ impl Vm {
                 };
                 self.execute(x, None)
             }
-            Frame::While {
-                cond,
-                body,
-                collapsed,
-                phase,
-                ..
-            } => match *phase {
+            Frame::While { cond, body, collapsed, phase, .. } => match *phase {
                 WhilePhase::Cond => {
                     *phase = WhilePhase::Test;
                     let c = cond.clone();
@@ -692,21 +613,13 @@ impl Vm {
                     self.run_word(close)
                 }
             }
-            Frame::Filter {
-                list,
-                next,
-                p,
-                checking,
-                ..
-            } => {
+            Frame::Filter { list, next, p, checking, .. } => {
                 if *checking {
                     *checking = false;
                     let Some(flag) = self.data.pop() else {
                         self.held = self.frames.pop();
                         self.cur_frame = usize::MAX;
-                        return Err(RuntimeError::new(
-                            "stack underflow: `filter` needs 1 value, found 0",
-                        ));
+                        return Err(RuntimeError::new("stack underflow: `filter` needs 1 value, found 0"));
                     };
                     if !flag.truthy() {
                         self.data.pop();
@@ -740,22 +653,11 @@ impl Vm {
                     self.m.attention = true;
                     return Ok(());
                 }
-                let Some(Frame::Pending {
-                    word,
-                    args,
-                    site,
-                    spin,
-                }) = self.frames.pop()
-                else {
+                let Some(Frame::Pending { word, args, site, spin }) = self.frames.pop() else {
                     return Err(RuntimeError::internal("pending frame"));
                 };
                 self.data.extend(args);
-                self.held = Some(Frame::Pending {
-                    word,
-                    args: vec![],
-                    site,
-                    spin,
-                });
+                self.held = Some(Frame::Pending { word, args: vec![], site, spin });
                 self.cur_frame = usize::MAX;
                 self.run_word(word)
             }
@@ -764,11 +666,7 @@ impl Vm {
     }
 
     /// Pushes a frame for a compound (O(1): its elements are never copied).
-    pub(crate) fn call(
-        &mut self,
-        c: Rc<Compound>,
-        label: Option<SymbolId>,
-    ) -> Result<(), RuntimeError> {
+    pub(crate) fn call(&mut self, c: Rc<Compound>, label: Option<SymbolId>) -> Result<(), RuntimeError> {
         if c.elems.is_empty() {
             return Ok(());
         }
@@ -779,36 +677,18 @@ impl Vm {
             )));
         }
         let builtins = &self.builtins;
-        c.chunk
-            .get_or_init(|| lower(builtins, &c.elems, None, None));
-        let site = if label.is_some() {
-            self.current_location()
-        } else {
-            None
-        };
-        self.frames.push(Frame::Code {
-            comp: c,
-            ip: 0,
-            label,
-            site,
-            top: false,
-        });
+        c.chunk.get_or_init(|| lower(builtins, &c.elems, None, None));
+        let site = if label.is_some() { self.current_location() } else { None };
+        self.frames.push(Frame::Code { comp: c, ip: 0, label, site, top: false });
         Ok(())
     }
 
     /// Where the running op is (for `called at`).
     fn current_location(&self) -> Option<Location> {
-        let f = if self.cur_frame == usize::MAX {
-            self.held.as_ref()
-        } else {
-            self.frames.get(self.cur_frame)
-        };
+        let f = if self.cur_frame == usize::MAX { self.held.as_ref() } else { self.frames.get(self.cur_frame) };
         if let Some(Frame::Code { comp, .. }) = f {
             let ch = comp.chunk.get()?;
-            return Some(Location {
-                source: ch.source.clone()?,
-                span: ch.span(self.cur_ip)?,
-            });
+            return Some(Location { source: ch.source.clone()?, span: ch.span(self.cur_ip)? });
         }
         None
     }
@@ -823,11 +703,7 @@ impl Vm {
     }
 
     /// Executes a value (§4.3): call a compound, step a thread, resolve a symbol, run a word.
-    pub(crate) fn execute(
-        &mut self,
-        v: Value,
-        label: Option<SymbolId>,
-    ) -> Result<(), RuntimeError> {
+    pub(crate) fn execute(&mut self, v: Value, label: Option<SymbolId>) -> Result<(), RuntimeError> {
         let mut v = v;
         let mut label = label;
         let mut hops = 0usize;
@@ -844,9 +720,7 @@ impl Vm {
                     hops += 1;
                     if hops >= self.m.limits.symbol_hops {
                         let a = symbol_name(first.unwrap_or(s));
-                        return Err(RuntimeError::new(format!(
-                            "symbol `{a}` leads to a cycle of symbols"
-                        )));
+                        return Err(RuntimeError::new(format!("symbol `{a}` leads to a cycle of symbols")));
                     }
                     match self.m.var(s) {
                         Some(val) => {
@@ -921,11 +795,7 @@ impl Vm {
             return Err(RuntimeError::internal("unknown word id"));
         };
         // The source of the running op, for `import` (borrows fields disjoint from the stack).
-        let cur = if self.cur_frame == usize::MAX {
-            self.held.as_ref()
-        } else {
-            self.frames.get(self.cur_frame)
-        };
+        let cur = if self.cur_frame == usize::MAX { self.held.as_ref() } else { self.frames.get(self.cur_frame) };
         let origin = match cur {
             Some(Frame::Code { comp, .. }) => comp.chunk.get().and_then(|c| c.source.as_ref()),
             _ => None,
@@ -948,19 +818,10 @@ impl Vm {
                 self.control(c)?;
                 Ok(None)
             }
-            Effect::Pending {
-                args,
-                deadline,
-                spin,
-            } => {
+            Effect::Pending { args, deadline, spin } => {
                 let args = self.data.split_off(self.data.len().saturating_sub(args));
                 let site = self.site_for_native();
-                self.frames.push(Frame::Pending {
-                    word: w,
-                    args,
-                    spin,
-                    site,
-                });
+                self.frames.push(Frame::Pending { word: w, args, spin, site });
                 if !spin {
                     self.m.end_tick(deadline);
                 }
@@ -1005,35 +866,16 @@ impl Vm {
         }
         let site = self.site_for_native();
         match c {
-            Control::While {
-                cond,
-                body,
-                collapsed,
-            } => self.frames.push(Frame::While {
-                cond,
-                body,
-                collapsed,
-                phase: WhilePhase::Cond,
-                site,
-            }),
+            Control::While { cond, body, collapsed } => {
+                self.frames.push(Frame::While { cond, body, collapsed, phase: WhilePhase::Cond, site })
+            }
             Control::Replicate { x, n } => {
                 if n > 0 {
                     self.frames.push(Frame::Replicate { x, left: n, site })
                 }
             }
-            Control::Map { list, f } => self.frames.push(Frame::Map {
-                list,
-                next: 0,
-                f,
-                site,
-            }),
-            Control::Filter { list, p } => self.frames.push(Frame::Filter {
-                list,
-                next: 0,
-                p,
-                checking: false,
-                site,
-            }),
+            Control::Map { list, f } => self.frames.push(Frame::Map { list, next: 0, f, site }),
+            Control::Filter { list, p } => self.frames.push(Frame::Filter { list, next: 0, p, checking: false, site }),
             Control::Time { x, t0 } => {
                 self.frames.push(Frame::Time { t0 });
                 return self.execute(x, None);
@@ -1121,9 +963,7 @@ impl Vm {
                 let t = self.data.pop();
                 let c = self.data.pop();
                 match (c, t, e) {
-                    (Some(c), Some(t), Some(e)) => {
-                        self.execute(if c.truthy() { t } else { e }, None)
-                    }
+                    (Some(c), Some(t), Some(e)) => self.execute(if c.truthy() { t } else { e }, None),
                     _ => Err(RuntimeError::internal("ifte")),
                 }
             }
@@ -1145,24 +985,11 @@ impl Vm {
                         .map_or(comp.elems.len(), |e| e as usize);
                     out.extend(comp.elems[start.min(comp.elems.len())..].iter().cloned());
                 }
-                Frame::Replicate { x, left, .. } => out.extend([
-                    Value::Word(core.quote),
-                    x.clone(),
-                    Value::Int(*left),
-                    Value::Word(core.replicate),
-                ]),
-                Frame::While {
-                    cond,
-                    body,
-                    collapsed,
-                    phase,
-                    ..
-                } => {
-                    let w = if *collapsed {
-                        core.while_collapsed
-                    } else {
-                        core.while_
-                    };
+                Frame::Replicate { x, left, .. } => {
+                    out.extend([Value::Word(core.quote), x.clone(), Value::Int(*left), Value::Word(core.replicate)])
+                }
+                Frame::While { cond, body, collapsed, phase, .. } => {
+                    let w = if *collapsed { core.while_collapsed } else { core.while_ };
                     let (c, b) = (Value::Compound(cond.clone()), Value::Compound(body.clone()));
                     match phase {
                         WhilePhase::Cond => out.extend([c, b, Value::Word(w)]),
@@ -1189,13 +1016,7 @@ impl Vm {
                     }
                     out.push(Value::Word(core.close));
                 }
-                Frame::Filter {
-                    list,
-                    next,
-                    p,
-                    checking,
-                    ..
-                } => {
+                Frame::Filter { list, next, p, checking, .. } => {
                     if *checking {
                         out.extend([
                             Value::compound(vec![]),
@@ -1204,12 +1025,7 @@ impl Vm {
                         ]);
                     }
                     for e in list.elems.iter().skip(*next) {
-                        out.extend([
-                            Value::Word(core.quote),
-                            e.clone(),
-                            Value::Word(core.quote),
-                            e.clone(),
-                        ]);
+                        out.extend([Value::Word(core.quote), e.clone(), Value::Word(core.quote), e.clone()]);
                         thread::push_x(&mut out, p);
                         out.extend([
                             Value::compound(vec![]),
@@ -1240,9 +1056,7 @@ impl Vm {
 /// `unknown word `name``, plus `help: did you mean `x`?` for a close match among builtins and variables.
 pub(crate) fn unknown_word_error(builtins: &Builtins, m: &Machine, name: &str) -> RuntimeError {
     let e = RuntimeError::new(format!("unknown word `{name}`"));
-    let vars = (0..m.vars.len())
-        .filter(|&i| m.vars[i].is_some())
-        .map(|i| symbol_name(SymbolId(i as u32)));
+    let vars = (0..m.vars.len()).filter(|&i| m.vars[i].is_some()).map(|i| symbol_name(SymbolId(i as u32)));
     let mut candidates: Vec<&str> = builtins.all_names();
     candidates.extend(vars);
     match crate::suggest::close_match(name, &candidates) {

@@ -14,12 +14,7 @@ use std::rc::Rc;
 const MAX_STEP_DEPTH: u32 = 1000;
 
 /// One step of `t` (§7.2). On failure the thread is untouched and the error names it.
-pub(crate) fn step(
-    m: &mut Machine,
-    b: &Builtins,
-    t: &Rc<Thread>,
-    depth: u32,
-) -> Result<Thread, RuntimeError> {
+pub(crate) fn step(m: &mut Machine, b: &Builtins, t: &Rc<Thread>, depth: u32) -> Result<Thread, RuntimeError> {
     if depth >= MAX_STEP_DEPTH {
         return Err(RuntimeError::new(format!(
             "threads step each other too deeply (more than {MAX_STEP_DEPTH} levels)"
@@ -106,9 +101,7 @@ fn exec(
                 hops += 1;
                 if hops >= m.limits.symbol_hops {
                     let a = symbol_name(first.unwrap_or(s));
-                    return Err(RuntimeError::new(format!(
-                        "symbol `{a}` leads to a cycle of symbols"
-                    )));
+                    return Err(RuntimeError::new(format!("symbol `{a}` leads to a cycle of symbols")));
                 }
                 v = match m.var(s) {
                     Some(val) => val.clone(),
@@ -142,15 +135,7 @@ fn run_word(
     let Some(def) = b.words.get(w.word.0 as usize) else {
         return Err(RuntimeError::internal("unknown word id"));
     };
-    let mut ctx = Ctx {
-        stack: d,
-        m,
-        builtins: b,
-        word: w,
-        effect: Effect::None,
-        in_thread: true,
-        origin: None,
-    };
+    let mut ctx = Ctx { stack: d, m, builtins: b, word: w, effect: Effect::None, in_thread: true, origin: None };
     (def.native)(&mut ctx)?;
     let effect = std::mem::take(&mut ctx.effect);
     let core = &b.core;
@@ -159,25 +144,13 @@ fn run_word(
         Effect::Exec(v) => return Ok(Some(v)),
         Effect::Control(ctl) => {
             let items = match ctl {
-                Control::While {
-                    cond,
-                    body,
-                    collapsed,
-                } => {
-                    let w = if collapsed {
-                        core.while_collapsed
-                    } else {
-                        core.while_
-                    };
+                Control::While { cond, body, collapsed } => {
+                    let w = if collapsed { core.while_collapsed } else { core.while_ };
                     let mut inner: Vec<Value> = body.elems.clone();
                     if !collapsed {
                         inner.push(Value::Word(core.yield_));
                     }
-                    inner.extend([
-                        Value::Compound(cond.clone()),
-                        Value::Compound(body.clone()),
-                        Value::Word(w),
-                    ]);
+                    inner.extend([Value::Compound(cond.clone()), Value::Compound(body.clone()), Value::Word(w)]);
                     let mut items: Vec<Value> = cond.elems.clone();
                     items.extend([Value::compound(inner), Value::Word(core.ift)]);
                     items
@@ -188,12 +161,7 @@ fn run_word(
                         push_x(&mut items, &x);
                     }
                     if n >= 2 {
-                        items.extend([
-                            Value::Word(core.quote),
-                            x,
-                            Value::Int(n - 1),
-                            Value::Word(core.replicate),
-                        ]);
+                        items.extend([Value::Word(core.quote), x, Value::Int(n - 1), Value::Word(core.replicate)]);
                     }
                     items
                 }
@@ -209,12 +177,7 @@ fn run_word(
                 Control::Filter { list, p } => {
                     let mut items = vec![Value::Word(core.open)];
                     for e in &list.elems {
-                        items.extend([
-                            Value::Word(core.quote),
-                            e.clone(),
-                            Value::Word(core.quote),
-                            e.clone(),
-                        ]);
+                        items.extend([Value::Word(core.quote), e.clone(), Value::Word(core.quote), e.clone()]);
                         push_x(&mut items, &p);
                         items.extend([
                             Value::compound(vec![]),
@@ -240,11 +203,7 @@ fn run_word(
             };
             insert_front(c, items);
         }
-        Effect::Pending {
-            args,
-            deadline,
-            spin,
-        } => {
+        Effect::Pending { args, deadline, spin } => {
             let args = d.split_off(d.len().saturating_sub(args));
             let mut items = vec![];
             for a in &args {

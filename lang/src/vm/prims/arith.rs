@@ -16,29 +16,9 @@ pub(crate) const PRIMS: &[Prim] = &[
         add,
         FastOp::Add,
     ),
-    fast(
-        "-",
-        &["minus"],
-        "( a b -- r )",
-        "a minus b (Int if both are Ints)",
-        sub,
-        FastOp::Sub,
-    ),
-    fast(
-        "*",
-        &["times"],
-        "( a b -- r )",
-        "a times b (Int if both are Ints)",
-        mul,
-        FastOp::Mul,
-    ),
-    p(
-        "/",
-        &["divide"],
-        "( a b -- d )",
-        "a divided by b, always a Double (IEEE rules: 1 0 / is inf)",
-        div,
-    ),
+    fast("-", &["minus"], "( a b -- r )", "a minus b (Int if both are Ints)", sub, FastOp::Sub),
+    fast("*", &["times"], "( a b -- r )", "a times b (Int if both are Ints)", mul, FastOp::Mul),
+    p("/", &["divide"], "( a b -- d )", "a divided by b, always a Double (IEEE rules: 1 0 / is inf)", div),
     p(
         "%",
         &["mod"],
@@ -47,70 +27,18 @@ pub(crate) const PRIMS: &[Prim] = &[
         rem,
     ),
     p("inc", &[], "( a -- r )", "the same as `1 +`", inc),
-    p(
-        "abs",
-        &[],
-        "( n -- r )",
-        "absolute value; an Int stays an Int",
-        abs,
-    ),
-    p(
-        "max",
-        &[],
-        "( a b -- r )",
-        "the larger number (Int if both are Ints; nan if either is nan)",
-        max,
-    ),
-    p(
-        "min",
-        &[],
-        "( a b -- r )",
-        "the smaller number (Int if both are Ints; nan if either is nan)",
-        min,
-    ),
-    p(
-        "floor",
-        &[],
-        "( n -- d )",
-        "rounds down, as a Double",
-        |c| unary(c, f64::floor),
-    ),
-    p("ceil", &[], "( n -- d )", "rounds up, as a Double", |c| {
-        unary(c, f64::ceil)
-    }),
-    p(
-        "sqrt",
-        &[],
-        "( n -- d )",
-        "square root as a Double (-1 sqrt is nan)",
-        |c| unary(c, f64::sqrt),
-    ),
-    p("sin", &[], "( n -- d )", "sine of radians", |c| {
-        unary(c, f64::sin)
-    }),
-    p("cos", &[], "( n -- d )", "cosine of radians", |c| {
-        unary(c, f64::cos)
-    }),
-    p("tan", &[], "( n -- d )", "tangent of radians", |c| {
-        unary(c, f64::tan)
-    }),
-    p("exp", &[], "( n -- d )", "e to the power n", |c| {
-        unary(c, f64::exp)
-    }),
-    p(
-        "log",
-        &[],
-        "( n -- d )",
-        "natural logarithm (0 log is -inf)",
-        |c| unary(c, f64::ln),
-    ),
-    p(
-        "pow",
-        &[],
-        "( b e -- d )",
-        "b to the power e, as a Double",
-        pow,
-    ),
+    p("abs", &[], "( n -- r )", "absolute value; an Int stays an Int", abs),
+    p("max", &[], "( a b -- r )", "the larger number (Int if both are Ints; nan if either is nan)", max),
+    p("min", &[], "( a b -- r )", "the smaller number (Int if both are Ints; nan if either is nan)", min),
+    p("floor", &[], "( n -- d )", "rounds down, as a Double", |c| unary(c, f64::floor)),
+    p("ceil", &[], "( n -- d )", "rounds up, as a Double", |c| unary(c, f64::ceil)),
+    p("sqrt", &[], "( n -- d )", "square root as a Double (-1 sqrt is nan)", |c| unary(c, f64::sqrt)),
+    p("sin", &[], "( n -- d )", "sine of radians", |c| unary(c, f64::sin)),
+    p("cos", &[], "( n -- d )", "cosine of radians", |c| unary(c, f64::cos)),
+    p("tan", &[], "( n -- d )", "tangent of radians", |c| unary(c, f64::tan)),
+    p("exp", &[], "( n -- d )", "e to the power n", |c| unary(c, f64::exp)),
+    p("log", &[], "( n -- d )", "natural logarithm (0 log is -inf)", |c| unary(c, f64::ln)),
+    p("pow", &[], "( b e -- d )", "b to the power e, as a Double", pow),
     p("pi", &[], "( -- d )", "the number π", |c| {
         c.push_double(std::f64::consts::PI);
         Ok(())
@@ -131,10 +59,7 @@ fn overflow(ctx: &Ctx) -> RuntimeError {
 /// `a + b` as §6.1 defines it, for `+` and `inc`.
 fn add_values(ctx: &Ctx, a: &Value, b: &Value) -> Result<Value, RuntimeError> {
     match (a, b) {
-        (Value::Int(x), Value::Int(y)) => x
-            .checked_add(*y)
-            .map(Value::Int)
-            .ok_or_else(|| overflow(ctx)),
+        (Value::Int(x), Value::Int(y)) => x.checked_add(*y).map(Value::Int).ok_or_else(|| overflow(ctx)),
         (Value::Str(_), _) | (_, Value::Str(_)) => {
             let (sa, sb) = (a.to_text(), b.to_text());
             if sa.len() + sb.len() > ctx.m.limits.string_len {
@@ -169,11 +94,7 @@ fn inc(ctx: &mut Ctx) -> Result<(), RuntimeError> {
 }
 
 /// Int op Int with overflow checking, otherwise the f64 operation.
-fn arith(
-    ctx: &mut Ctx,
-    int: fn(i64, i64) -> Option<i64>,
-    dbl: fn(f64, f64) -> f64,
-) -> Result<(), RuntimeError> {
+fn arith(ctx: &mut Ctx, int: fn(i64, i64) -> Option<i64>, dbl: fn(f64, f64) -> f64) -> Result<(), RuntimeError> {
     let a = ctx.args(2)?;
     let r = match (&a[0], &a[1]) {
         (Value::Int(x), Value::Int(y)) => Value::Int(int(*x, *y).ok_or_else(|| overflow(ctx))?),
@@ -204,10 +125,7 @@ fn div(ctx: &mut Ctx) -> Result<(), RuntimeError> {
 fn rem(ctx: &mut Ctx) -> Result<(), RuntimeError> {
     let a = ctx.args(2)?;
     if let (Value::Int(_), Value::Int(0)) = (&a[0], &a[1]) {
-        return Err(RuntimeError::new(format!(
-            "`{}` division by zero",
-            ctx.word_name()
-        )));
+        return Err(RuntimeError::new(format!("`{}` division by zero", ctx.word_name())));
     }
     arith(ctx, |a, b| Some(a.wrapping_rem(b)), |a, b| a % b)
 }
@@ -265,9 +183,7 @@ fn cast_to_integer(ctx: &mut Ctx) -> Result<(), RuntimeError> {
         Value::Int(i) => *i,
         Value::Double(d) => {
             let t = d.trunc();
-            if !t.is_finite()
-                || !(-9_223_372_036_854_775_808.0..9_223_372_036_854_775_808.0).contains(&t)
-            {
+            if !t.is_finite() || !(-9_223_372_036_854_775_808.0..9_223_372_036_854_775_808.0).contains(&t) {
                 return Err(RuntimeError::new(format!(
                     "`{}` cannot convert {} to an integer",
                     ctx.word_name(),

@@ -7,10 +7,24 @@ use crate::span::Source;
 use crate::value::Value;
 
 pub(crate) const PRIMS: &[Prim] = &[
-    p("'", &["slide"], "( -- x )", "syntax: pushes the next element unrun", |_| Err(RuntimeError::new("`'` has nothing to quote"))),
-    p("exec", &[], "( x -- … )", "executes x: a compound runs, a thread takes one step, a symbol is resolved, other values are pushed", exec),
+    p("'", &["slide"], "( -- x )", "syntax: pushes the next element unrun", |_| {
+        Err(RuntimeError::new("`'` has nothing to quote"))
+    }),
+    p(
+        "exec",
+        &[],
+        "( x -- … )",
+        "executes x: a compound runs, a thread takes one step, a symbol is resolved, other values are pushed",
+        exec,
+    ),
     p("slip", &[], "( x -- … )", "the same as `exec`; the usual way to step a thread", exec),
-    p("eval", &[], "( s -- … )", "compiles the string (source <eval>) and runs it; any other value is pushed back unchanged", eval),
+    p(
+        "eval",
+        &[],
+        "( s -- … )",
+        "compiles the string (source <eval>) and runs it; any other value is pushed back unchanged",
+        eval,
+    ),
     p("repr", &[], "( x -- s )", "the canonical text of x", |c| {
         let v = c.pop()?;
         c.push(Value::str(v.repr()));

@@ -55,27 +55,9 @@ pub(crate) const PRIMS: &[Prim] = &[
         "-1, 0 or 1 as a < b, a = b, a > b (two numbers or two strings; nan is an error)",
         cmp,
     ),
-    p(
-        "not",
-        &["!"],
-        "( x -- flag )",
-        "1 if x is false (0 or 0.0), else 0",
-        not,
-    ),
-    p(
-        "and",
-        &["&&"],
-        "( a b -- flag )",
-        "1 if both are true",
-        |c| logic(c, |a, b| a && b),
-    ),
-    p(
-        "or",
-        &["||"],
-        "( a b -- flag )",
-        "1 if either is true",
-        |c| logic(c, |a, b| a || b),
-    ),
+    p("not", &["!"], "( x -- flag )", "1 if x is false (0 or 0.0), else 0", not),
+    p("and", &["&&"], "( a b -- flag )", "1 if both are true", |c| logic(c, |a, b| a && b)),
+    p("or", &["||"], "( a b -- flag )", "1 if either is true", |c| logic(c, |a, b| a || b)),
 ];
 
 fn eq(ctx: &mut Ctx) -> Result<(), RuntimeError> {
@@ -105,10 +87,7 @@ fn order(ctx: &mut Ctx, test: fn(Ordering) -> bool) -> Result<(), RuntimeError> 
 
 fn cmp(ctx: &mut Ctx) -> Result<(), RuntimeError> {
     let Some(o) = compare(ctx)? else {
-        return Err(RuntimeError::new(format!(
-            "`{}` cannot order nan",
-            ctx.word_name()
-        )));
+        return Err(RuntimeError::new(format!("`{}` cannot order nan", ctx.word_name())));
     };
     ctx.drop_args(2);
     ctx.push_int(o as i64);

@@ -23,13 +23,9 @@ pub(crate) const PRIMS: &[Prim] = &[
         ifte,
         FastOp::Ifte,
     ),
-    p(
-        "while",
-        &[],
-        "( C B -- … )",
-        "loop: run C, pop a value, stop if it is false, else run B and yield",
-        |c| while_(c, false),
-    ),
+    p("while", &[], "( C B -- … )", "loop: run C, pop a value, stop if it is false, else run B and yield", |c| {
+        while_(c, false)
+    }),
     p(
         "whileCollapsed",
         &[],
@@ -37,27 +33,9 @@ pub(crate) const PRIMS: &[Prim] = &[
         "like while, but never yields (budgets and interrupts still stop it)",
         |c| while_(c, true),
     ),
-    p(
-        "replicateWord",
-        &[],
-        "( x i -- … )",
-        "executes x i times (i <= 0 means never)",
-        replicate,
-    ),
-    p(
-        "map",
-        &[],
-        "( L f -- L' )",
-        "for each element e: push e as data and execute f; collects whatever f leaves",
-        map,
-    ),
-    p(
-        "filter",
-        &[],
-        "( L p -- L' )",
-        "keeps each element e for which `e p` leaves a true value",
-        filter,
-    ),
+    p("replicateWord", &[], "( x i -- … )", "executes x i times (i <= 0 means never)", replicate),
+    p("map", &[], "( L f -- L' )", "for each element e: push e as data and execute f; collects whatever f leaves", map),
+    p("filter", &[], "( L p -- L' )", "keeps each element e for which `e p` leaves a true value", filter),
     p(
         "accumulate",
         &[],
@@ -65,16 +43,8 @@ pub(crate) const PRIMS: &[Prim] = &[
         "pushes all n elements, then executes f n-1 times (a right fold; ( ) pushes nothing)",
         accumulate,
     ),
-    p(
-        "sum",
-        &["join"],
-        "( L -- r )",
-        "`( + ) accumulate`: adds numbers or joins strings",
-        |c| fold(c, true),
-    ),
-    p("prod", &[], "( L -- r )", "`( * ) accumulate`", |c| {
-        fold(c, false)
-    }),
+    p("sum", &["join"], "( L -- r )", "`( + ) accumulate`: adds numbers or joins strings", |c| fold(c, true)),
+    p("prod", &[], "( L -- r )", "`( * ) accumulate`", |c| fold(c, false)),
 ];
 
 fn ift(ctx: &mut Ctx) -> Result<(), RuntimeError> {
@@ -97,29 +67,19 @@ fn ifte(ctx: &mut Ctx) -> Result<(), RuntimeError> {
 }
 
 fn while_(ctx: &mut Ctx, collapsed: bool) -> Result<(), RuntimeError> {
-    let (cond, body) = ctx.take(2, "two compounds", |a| {
-        Some((a[0].as_list()?.clone(), a[1].as_list()?.clone()))
-    })?;
-    ctx.control(Control::While {
-        cond,
-        body,
-        collapsed,
-    });
+    let (cond, body) = ctx.take(2, "two compounds", |a| Some((a[0].as_list()?.clone(), a[1].as_list()?.clone())))?;
+    ctx.control(Control::While { cond, body, collapsed });
     Ok(())
 }
 
 fn replicate(ctx: &mut Ctx) -> Result<(), RuntimeError> {
-    let (x, n) = ctx.take(2, "a value and an integer", |a| {
-        Some((a[0].clone(), a[1].as_int()?))
-    })?;
+    let (x, n) = ctx.take(2, "a value and an integer", |a| Some((a[0].clone(), a[1].as_int()?)))?;
     ctx.control(Control::Replicate { x, n });
     Ok(())
 }
 
 fn map(ctx: &mut Ctx) -> Result<(), RuntimeError> {
-    let (list, f) = ctx.take(2, "a list and a value", |a| {
-        Some((a[0].as_list()?.clone(), a[1].clone()))
-    })?;
+    let (list, f) = ctx.take(2, "a list and a value", |a| Some((a[0].as_list()?.clone(), a[1].clone())))?;
     let open = ctx.core().open;
     ctx.push(Value::Word(open));
     ctx.control(Control::Map { list, f });
@@ -127,9 +87,7 @@ fn map(ctx: &mut Ctx) -> Result<(), RuntimeError> {
 }
 
 fn filter(ctx: &mut Ctx) -> Result<(), RuntimeError> {
-    let (list, p) = ctx.take(2, "a list and a value", |a| {
-        Some((a[0].as_list()?.clone(), a[1].clone()))
-    })?;
+    let (list, p) = ctx.take(2, "a list and a value", |a| Some((a[0].as_list()?.clone(), a[1].clone())))?;
     let open = ctx.core().open;
     ctx.push(Value::Word(open));
     ctx.control(Control::Filter { list, p });
@@ -152,9 +110,7 @@ fn spread(ctx: &mut Ctx, n_args: usize, list: &[Value], f: Value) -> Result<(), 
 }
 
 fn accumulate(ctx: &mut Ctx) -> Result<(), RuntimeError> {
-    let (list, f) = ctx.check(2, "a list and a value", |a| {
-        Some((a[0].as_list()?.clone(), a[1].clone()))
-    })?;
+    let (list, f) = ctx.check(2, "a list and a value", |a| Some((a[0].as_list()?.clone(), a[1].clone())))?;
     spread(ctx, 2, &list.elems, f)
 }
 

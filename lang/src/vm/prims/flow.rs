@@ -17,97 +17,45 @@ pub(crate) const PRIMS: &[Prim] = &[
             Ok(())
         },
     ),
-    p(
-        "executeStack",
-        &[";"],
-        "( -- )",
-        "sets the machine running (in code it is a no-op, kept for Ein text)",
-        |_| Ok(()),
-    ),
-    p(
-        "endStackCollapseNoop",
-        &["yield"],
-        "( -- )",
-        "ends the current tick; the program continues on the next",
-        |c| {
-            c.set_effect(Effect::Yield);
-            Ok(())
-        },
-    ),
-    p(
-        "endStackCollapse",
-        &[],
-        "( -- )",
-        "pacing: one word per tick, starting with the next word",
-        |c| {
-            c.m.one_per_tick = true;
-            c.m.refresh_attention();
-            Ok(())
-        },
-    ),
-    p(
-        "collapseStack",
-        &[],
-        "( -- )",
-        "pacing: many words per tick (the default)",
-        |c| {
-            c.m.one_per_tick = false;
-            c.m.refresh_attention();
-            Ok(())
-        },
-    ),
-    p(
-        "executionModeStep",
-        &[],
-        "( -- )",
-        "step mode: pause after every word, so each Enter runs one word",
-        |c| {
-            c.m.step_mode = true;
-            c.m.refresh_attention();
-            Ok(())
-        },
-    ),
-    p(
-        "executionModeInstant",
-        &[],
-        "( -- )",
-        "leaves step mode",
-        |c| {
-            c.m.step_mode = false;
-            c.m.refresh_attention();
-            Ok(())
-        },
-    ),
-    p(
-        "assert",
-        &[],
-        "( x -- )",
-        "an error unless x is true",
-        |c| assert(c, true),
-    ),
-    p(
-        "assertNo",
-        &[],
-        "( x -- )",
-        "an error unless x is false",
-        |c| assert(c, false),
-    ),
-    p(
-        "waitForSeconds",
-        &[],
-        "( n -- )",
-        "a cooperative wait of n seconds (n <= 0 finishes at once)",
-        |c| {
-            let n = c.pop_number()?;
-            let t = c.now() + n;
-            c.push_double(t);
-            let w = c.builtins.lookup("waitUntil");
-            if let Some(w) = w {
-                c.exec(Value::Word(w));
-            }
-            Ok(())
-        },
-    ),
+    p("executeStack", &[";"], "( -- )", "sets the machine running (in code it is a no-op, kept for Ein text)", |_| {
+        Ok(())
+    }),
+    p("endStackCollapseNoop", &["yield"], "( -- )", "ends the current tick; the program continues on the next", |c| {
+        c.set_effect(Effect::Yield);
+        Ok(())
+    }),
+    p("endStackCollapse", &[], "( -- )", "pacing: one word per tick, starting with the next word", |c| {
+        c.m.one_per_tick = true;
+        c.m.refresh_attention();
+        Ok(())
+    }),
+    p("collapseStack", &[], "( -- )", "pacing: many words per tick (the default)", |c| {
+        c.m.one_per_tick = false;
+        c.m.refresh_attention();
+        Ok(())
+    }),
+    p("executionModeStep", &[], "( -- )", "step mode: pause after every word, so each Enter runs one word", |c| {
+        c.m.step_mode = true;
+        c.m.refresh_attention();
+        Ok(())
+    }),
+    p("executionModeInstant", &[], "( -- )", "leaves step mode", |c| {
+        c.m.step_mode = false;
+        c.m.refresh_attention();
+        Ok(())
+    }),
+    p("assert", &[], "( x -- )", "an error unless x is true", |c| assert(c, true)),
+    p("assertNo", &[], "( x -- )", "an error unless x is false", |c| assert(c, false)),
+    p("waitForSeconds", &[], "( n -- )", "a cooperative wait of n seconds (n <= 0 finishes at once)", |c| {
+        let n = c.pop_number()?;
+        let t = c.now() + n;
+        c.push_double(t);
+        let w = c.builtins.lookup("waitUntil");
+        if let Some(w) = w {
+            c.exec(Value::Word(w));
+        }
+        Ok(())
+    }),
     p(
         "waitUntil",
         &[],
@@ -115,80 +63,38 @@ pub(crate) const PRIMS: &[Prim] = &[
         "a cooperative wait until the clock reaches t; other lines and machines keep running",
         wait_until,
     ),
-    p(
-        "spinForSeconds",
-        &[],
-        "( n -- )",
-        "a busy wait of n seconds (interrupts still stop it)",
-        |c| {
-            let n = c.pop_number()?;
-            let t = c.now() + n;
-            c.push_double(t);
-            if let Some(w) = c.builtins.lookup("spinUntil") {
-                c.exec(Value::Word(w));
-            }
-            Ok(())
-        },
-    ),
-    p(
-        "spinUntil",
-        &[],
-        "( t -- )",
-        "a busy wait until the clock reaches t",
-        spin_until,
-    ),
-    p(
-        "now",
-        &[],
-        "( -- d )",
-        "the machine's clock in seconds (Unix time by default)",
-        |c| {
-            let t = c.now();
-            c.push_double(t);
-            Ok(())
-        },
-    ),
-    p(
-        "drand48",
-        &[],
-        "( -- d )",
-        "a uniform Double in [0,1) from the 48-bit generator of drand48",
-        |c| {
-            c.m.rng = (0x5DEECE66D_u64.wrapping_mul(c.m.rng).wrapping_add(11)) & ((1 << 48) - 1);
-            let d = c.m.rng as f64 / (1u64 << 48) as f64;
-            c.push_double(d);
-            Ok(())
-        },
-    ),
-    p(
-        "seedRandom",
-        &[],
-        "( i -- )",
-        "seeds the generator as srand48 does",
-        |c| {
-            let i = c.pop_int()?;
-            c.m.rng = ((i.rem_euclid(1 << 32) as u64) << 16) | 0x330E;
-            Ok(())
-        },
-    ),
-    p(
-        "endArgs",
-        &[],
-        "( -- endArgs )",
-        "pushes the marker that variadic words pop down to",
-        |c| {
-            let w = c.core().end_args;
-            c.push(Value::Word(w));
-            Ok(())
-        },
-    ),
-    p(
-        "sendProgram",
-        &[],
-        "( s name -- )",
-        "queues the program text s for the machine name",
-        send_program,
-    ),
+    p("spinForSeconds", &[], "( n -- )", "a busy wait of n seconds (interrupts still stop it)", |c| {
+        let n = c.pop_number()?;
+        let t = c.now() + n;
+        c.push_double(t);
+        if let Some(w) = c.builtins.lookup("spinUntil") {
+            c.exec(Value::Word(w));
+        }
+        Ok(())
+    }),
+    p("spinUntil", &[], "( t -- )", "a busy wait until the clock reaches t", spin_until),
+    p("now", &[], "( -- d )", "the machine's clock in seconds (Unix time by default)", |c| {
+        let t = c.now();
+        c.push_double(t);
+        Ok(())
+    }),
+    p("drand48", &[], "( -- d )", "a uniform Double in [0,1) from the 48-bit generator of drand48", |c| {
+        c.m.rng = (0x5DEECE66D_u64.wrapping_mul(c.m.rng).wrapping_add(11)) & ((1 << 48) - 1);
+        let d = c.m.rng as f64 / (1u64 << 48) as f64;
+        c.push_double(d);
+        Ok(())
+    }),
+    p("seedRandom", &[], "( i -- )", "seeds the generator as srand48 does", |c| {
+        let i = c.pop_int()?;
+        c.m.rng = ((i.rem_euclid(1 << 32) as u64) << 16) | 0x330E;
+        Ok(())
+    }),
+    p("endArgs", &[], "( -- endArgs )", "pushes the marker that variadic words pop down to", |c| {
+        let w = c.core().end_args;
+        c.push(Value::Word(w));
+        Ok(())
+    }),
+    p("sendProgram", &[], "( s name -- )", "queues the program text s for the machine name", send_program),
 ];
 
 fn assert(ctx: &mut Ctx, want: bool) -> Result<(), RuntimeError> {

@@ -7,34 +7,10 @@ use crate::value::{Compound, Value};
 use std::rc::Rc;
 
 pub(crate) const PRIMS: &[Prim] = &[
-    p(
-        "car",
-        &["first", "First", "head", "Head"],
-        "( L -- x )",
-        "the first element; ( ) is an error",
-        car,
-    ),
-    p(
-        "cdr",
-        &["rest", "Rest", "tail", "Tail"],
-        "( L -- L' )",
-        "all but the first element (( ) gives ( ))",
-        cdr,
-    ),
-    p(
-        "append",
-        &[],
-        "( L1 L2 -- L )",
-        "the concatenation of two lists",
-        append,
-    ),
-    p(
-        "get",
-        &[],
-        "( L i -- x )",
-        "the element at index i, counting from 0",
-        get,
-    ),
+    p("car", &["first", "First", "head", "Head"], "( L -- x )", "the first element; ( ) is an error", car),
+    p("cdr", &["rest", "Rest", "tail", "Tail"], "( L -- L' )", "all but the first element (( ) gives ( ))", cdr),
+    p("append", &[], "( L1 L2 -- L )", "the concatenation of two lists", append),
+    p("get", &[], "( L i -- x )", "the element at index i, counting from 0", get),
     p("size", &[], "( L -- i )", "the number of elements", |c| {
         let l = c.pop_list()?;
         c.push_int(l.elems.len() as i64);
@@ -44,29 +20,17 @@ pub(crate) const PRIMS: &[Prim] = &[
         c.push(Value::compound(vec![]));
         Ok(())
     }),
-    p(
-        "reverseCompound",
-        &[],
-        "( L -- L' )",
-        "a new list with the elements in reverse order",
-        |c| {
-            let l = c.pop_list()?;
-            c.push(Value::compound(l.elems.iter().rev().cloned().collect()));
-            Ok(())
-        },
-    ),
+    p("reverseCompound", &[], "( L -- L' )", "a new list with the elements in reverse order", |c| {
+        let l = c.pop_list()?;
+        c.push(Value::compound(l.elems.iter().rev().cloned().collect()));
+        Ok(())
+    }),
     p("[", &["oSB"], "( -- [ )", "pushes the `[` marker", |c| {
         let open = c.core().open;
         c.push(Value::Word(open));
         Ok(())
     }),
-    p(
-        "]",
-        &["cSB"],
-        "( [ x1 … xn -- L )",
-        "collects the values above the topmost `[` marker into a list",
-        close,
-    ),
+    p("]", &["cSB"], "( [ x1 … xn -- L )", "collects the values above the topmost `[` marker into a list", close),
 ];
 
 /// Builds a list value, enforcing the length and nesting limits of §5.4.
@@ -84,10 +48,7 @@ pub(crate) fn make_list(ctx: &Ctx, elems: Vec<Value>) -> Result<Value, RuntimeEr
 fn car(ctx: &mut Ctx) -> Result<(), RuntimeError> {
     let l = ctx.check(1, "a list", |a| a[0].as_list().cloned())?;
     let Some(x) = l.elems.first() else {
-        return Err(RuntimeError::new(format!(
-            "`{}` of an empty list",
-            ctx.word_name()
-        )));
+        return Err(RuntimeError::new(format!("`{}` of an empty list", ctx.word_name())));
     };
     let x = x.clone();
     ctx.drop_args(1);
@@ -102,9 +63,7 @@ fn cdr(ctx: &mut Ctx) -> Result<(), RuntimeError> {
 }
 
 fn append(ctx: &mut Ctx) -> Result<(), RuntimeError> {
-    let (a, b) = ctx.check(2, "two lists", |a| {
-        Some((a[0].as_list()?.clone(), a[1].as_list()?.clone()))
-    })?;
+    let (a, b) = ctx.check(2, "two lists", |a| Some((a[0].as_list()?.clone(), a[1].as_list()?.clone())))?;
     let mut elems = Vec::with_capacity(a.elems.len() + b.elems.len());
     elems.extend(a.elems.iter().cloned());
     elems.extend(b.elems.iter().cloned());
@@ -115,13 +74,8 @@ fn append(ctx: &mut Ctx) -> Result<(), RuntimeError> {
 }
 
 fn get(ctx: &mut Ctx) -> Result<(), RuntimeError> {
-    let (l, i) = ctx.check(2, "a list and an integer", |a| {
-        Some((a[0].as_list()?.clone(), a[1].as_int()?))
-    })?;
-    let x = usize::try_from(i)
-        .ok()
-        .and_then(|k| l.elems.get(k))
-        .cloned();
+    let (l, i) = ctx.check(2, "a list and an integer", |a| Some((a[0].as_list()?.clone(), a[1].as_int()?)))?;
+    let x = usize::try_from(i).ok().and_then(|k| l.elems.get(k)).cloned();
     let Some(x) = x else {
         return Err(RuntimeError::new(format!(
             "`{}` index {i} is out of range for a list of size {}",
@@ -136,15 +90,8 @@ fn get(ctx: &mut Ctx) -> Result<(), RuntimeError> {
 
 fn close(ctx: &mut Ctx) -> Result<(), RuntimeError> {
     let open = ctx.core().open.word;
-    let Some(pos) = ctx
-        .stack
-        .iter()
-        .rposition(|v| matches!(v, Value::Word(w) if w.word == open))
-    else {
-        return Err(RuntimeError::new(format!(
-            "`{}` found no `[` on the stack",
-            ctx.word_name()
-        )));
+    let Some(pos) = ctx.stack.iter().rposition(|v| matches!(v, Value::Word(w) if w.word == open)) else {
+        return Err(RuntimeError::new(format!("`{}` found no `[` on the stack", ctx.word_name())));
     };
     let elems: Vec<Value> = ctx.stack[pos + 1..].to_vec();
     let v = make_list(ctx, elems)?;

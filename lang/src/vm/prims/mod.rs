@@ -42,14 +42,7 @@ pub(crate) const fn p(
     doc: &'static str,
     f: fn(&mut Ctx) -> Result<(), RuntimeError>,
 ) -> Prim {
-    Prim {
-        name,
-        aliases,
-        effect,
-        doc,
-        f,
-        fast: None,
-    }
+    Prim { name, aliases, effect, doc, f, fast: None }
 }
 
 /// A table row whose word also has a dedicated op in the dispatch loop.
@@ -61,14 +54,7 @@ pub(crate) const fn fast(
     f: fn(&mut Ctx) -> Result<(), RuntimeError>,
     op: FastOp,
 ) -> Prim {
-    Prim {
-        name,
-        aliases,
-        effect,
-        doc,
-        f,
-        fast: Some(op),
-    }
+    Prim { name, aliases, effect, doc, f, fast: Some(op) }
 }
 
 /// `` `W` result is too large `` (§5.4).

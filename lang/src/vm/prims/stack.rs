@@ -27,10 +27,16 @@ pub(crate) const PRIMS: &[Prim] = &[
         c.set_effect(Effect::ClearCallStack);
         Ok(())
     }),
-    p("printStacks", &[], "( -- )", "prints `data:` and the data stack (bottom first), then `call:` and what is still to run (next first)", |c| {
-        c.set_effect(Effect::PrintStacks);
-        Ok(())
-    }),
+    p(
+        "printStacks",
+        &[],
+        "( -- )",
+        "prints `data:` and the data stack (bottom first), then `call:` and what is still to run (next first)",
+        |c| {
+            c.set_effect(Effect::PrintStacks);
+            Ok(())
+        },
+    ),
 ];
 
 fn dup(ctx: &mut Ctx) -> Result<(), RuntimeError> {

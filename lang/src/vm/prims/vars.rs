@@ -13,8 +13,20 @@ pub(crate) const PRIMS: &[Prim] = &[
     p("define", &[], "( c s name -- )", "stores a copy of the compound c carrying the help text s", define),
     p("setHelp", &[], "( c s -- c' )", "a copy of c with the help text s (\"\" removes the help)", set_help),
     p("pushHelp", &[], "( w -- s )", "the help line of a word, variable, name or compound", push_help),
-    p("help", &[], "( w -- )", "prints the help line; for a compound, of its first element, so `( word ) help` works", help),
-    p("deref", &[], "( x -- v )", "a symbol's variable value as data, unrun (a builtin name gives its word); other values are pushed back", deref),
+    p(
+        "help",
+        &[],
+        "( w -- )",
+        "prints the help line; for a compound, of its first element, so `( word ) help` works",
+        help,
+    ),
+    p(
+        "deref",
+        &[],
+        "( x -- v )",
+        "a symbol's variable value as data, unrun (a builtin name gives its word); other values are pushed back",
+        deref,
+    ),
     p("derefToTruth", &[], "( x -- v )", "like deref, repeated while the result is a symbol", deref_to_truth),
 ];
 
@@ -32,15 +44,10 @@ fn valid_name(ctx: &Ctx, v: &Value) -> Result<SymbolId, RuntimeError> {
         return Err(ctx.type_error("a value and a name", 2));
     };
     if !is_identifier(name) || !matches!(parse_number(name), Ok(None)) {
-        return Err(RuntimeError::new(format!(
-            "invalid variable name {}",
-            v.short_repr()
-        )));
+        return Err(RuntimeError::new(format!("invalid variable name {}", v.short_repr())));
     }
     if ctx.builtins.lookup(name).is_some() {
-        return Err(RuntimeError::new(format!(
-            "cannot redefine builtin `{name}`"
-        )));
+        return Err(RuntimeError::new(format!("cannot redefine builtin `{name}`")));
     }
     Ok(intern(name))
 }
@@ -63,13 +70,8 @@ fn define(ctx: &mut Ctx) -> Result<(), RuntimeError> {
     if name_of(&a[2]).is_none() {
         return Err(ctx.type_error(desc, 3));
     }
-    let id = valid_name(ctx, &a[2]).map_err(|e| {
-        if e.message.starts_with('`') {
-            ctx.type_error(desc, 3)
-        } else {
-            e
-        }
-    })?;
+    let id =
+        valid_name(ctx, &a[2]).map_err(|e| if e.message.starts_with('`') { ctx.type_error(desc, 3) } else { e })?;
     let v = with_help(c, h);
     ctx.drop_args(3);
     ctx.m.set_var(id, v);
@@ -78,12 +80,7 @@ fn define(ctx: &mut Ctx) -> Result<(), RuntimeError> {
 
 fn with_help(c: &Rc<Compound>, h: &Rc<String>) -> Value {
     let help = if h.is_empty() { None } else { Some(h.clone()) };
-    let copy = Compound {
-        help,
-        depth: c.depth,
-        elems: c.elems.clone(),
-        chunk: c.chunk.clone(),
-    };
+    let copy = Compound { help, depth: c.depth, elems: c.elems.clone(), chunk: c.chunk.clone() };
     Value::Compound(Rc::new(copy))
 }
 
@@ -115,10 +112,7 @@ fn help_text(ctx: &Ctx, v: &Value) -> Result<String, RuntimeError> {
         Value::Word(w) => Ok(ctx.builtins.help_line(w)),
         Value::Symbol(s) => by_name(symbol_name(*s)),
         Value::Str(s) => by_name(s),
-        Value::Compound(c) => Ok(c
-            .help
-            .as_ref()
-            .map_or_else(|| "(no help)".to_string(), |h| h.to_string())),
+        Value::Compound(c) => Ok(c.help.as_ref().map_or_else(|| "(no help)".to_string(), |h| h.to_string())),
         _ => Err(ctx.type_error("a word, a name or a compound", 1)),
     }
 }
@@ -150,11 +144,7 @@ fn deref_one(ctx: &Ctx, v: &Value) -> Result<Option<Value>, RuntimeError> {
     }
     match ctx.builtins.lookup(symbol_name(*s)) {
         Some(w) => Ok(Some(Value::Word(w))),
-        None => Err(crate::vm::unknown_word_error(
-            ctx.builtins,
-            ctx.m,
-            symbol_name(*s),
-        )),
+        None => Err(crate::vm::unknown_word_error(ctx.builtins, ctx.m, symbol_name(*s))),
     }
 }
 
@@ -173,10 +163,7 @@ fn deref_to_truth(ctx: &mut Ctx) -> Result<(), RuntimeError> {
     while let Some(next) = deref_one(ctx, &v)? {
         hops += 1;
         if hops >= ctx.m.limits.symbol_hops {
-            return Err(RuntimeError::new(format!(
-                "`{}` found a cycle",
-                ctx.word_name()
-            )));
+            return Err(RuntimeError::new(format!("`{}` found a cycle", ctx.word_name())));
         }
         v = next;
     }

@@ -1,0 +1,75 @@
+//! Lexes, compiles and runs arbitrary input on a fresh machine with small limits.
+//!
+//! The input is split at the byte 0x01 into at most three submissions (the third keeps any
+//! further 0x01 bytes), each converted lossily to UTF-8, so later chunks exercise resuming
+//! after an error or a pause. Any panic or abort is a bug in the VM.
+//!
+//! Keep `run` in step with `lang/tests/fuzz_regressions.rs`, which replays saved crashes.
+
+#![no_main]
+
+use back_lang::{core_builtins, Builtins, Limits, ManualClock, Tick, Vm};
+use libfuzzer_sys::fuzz_target;
+use std::sync::{Arc, OnceLock};
+
+/// Words per tick.
+const BUDGET: u64 = 2000;
+/// Ticks per submission.
+const TICKS: usize = 20;
+/// Seconds the manual clock moves on after each tick (short waits finish, none sleeps).
+const TICK_SECONDS: f64 = 0.05;
+
+fn builtins() -> Arc<Builtins> {
+    // Built once: the registry leaks its word names on every build.
+    static B: OnceLock<Arc<Builtins>> = OnceLock::new();
+    B.get_or_init(core_builtins).clone()
+}
+
+/// Inputs that could reach the file system (`fileOpenOutput`, `import`, …) are skipped.
+fn allowed(data: &[u8]) -> bool {
+    let has = |needle: &[u8]| data.windows(needle.len()).any(|w| w == needle);
+    !has(b"file") && !has(b"import")
+}
+
+fn run(data: &[u8]) {
+    if !allowed(data) {
+        return;
+    }
+    let mut vm = Vm::new(builtins(), "fuzz");
+    vm.set_output(Box::new(std::io::sink()));
+    let clock = ManualClock::default();
+    vm.set_clock(Box::new(clock.clone()));
+    vm.set_limits(Limits {
+        call_depth: 2000,
+        data_stack: 100_000,
+        compound_len: 100_000,
+        string_len: 1 << 20,
+        ..Limits::default()
+    });
+    vm.set_budget(BUDGET);
+    for chunk in data.splitn(3, |&b| b == 0x01) {
+        let text = String::from_utf8_lossy(chunk);
+        if vm.submit("<fuzz>", &text).is_err() {
+            continue;
+        }
+        for _ in 0..TICKS {
+            // Programs sent to "fuzz" with sendProgram arrive here.
+            let _ = vm.deliver_mail();
+            let t = vm.tick();
+            clock.0.set(clock.0.get() + TICK_SECONDS);
+            match t {
+                Tick::Yielded | Tick::Budget | Tick::Waiting(_) => {}
+                Tick::Idle | Tick::Paused | Tick::Interrupted | Tick::Error(_) => break,
+            }
+        }
+    }
+    // Printing what is left must not panic either.
+    for v in vm.data_stack() {
+        let _ = v.repr();
+    }
+    for v in vm.call_stack_display() {
+        let _ = v.repr();
+    }
+}
+
+fuzz_target!(|data: &[u8]| run(data));
