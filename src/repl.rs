@@ -163,7 +163,8 @@ fn machine_thread(
         }
     };
     vm.set_output(Box::new(PrinterSink { buf: vec![], printer: printer.clone() }));
-    let _ = flag_tx.send(Ok(vm.interrupt_handle()));
+    let interrupt = vm.interrupt_handle();
+    let _ = flag_tx.send(Ok(interrupt.clone()));
     let mut settle_at: Option<Instant> = None;
     let mut running = false;
     loop {
@@ -187,6 +188,11 @@ fn machine_thread(
                     running = true;
                 }
                 Err(e) => {
+                    if !running {
+                        // The editor marked the machine busy for this line; nothing runs.
+                        busy.store(false, Ordering::Relaxed);
+                        interrupt.store(false, Ordering::Relaxed);
+                    }
                     let _ = tx.send(FromVm::Compiled(Some((e.render(), e.is_incomplete()))));
                 }
             },
@@ -221,6 +227,8 @@ fn machine_thread(
             if stop {
                 running = false;
                 busy.store(false, Ordering::Relaxed);
+                // A Ctrl-C that came as the program stopped must not hit the next line.
+                interrupt.store(false, Ordering::Relaxed);
                 if let Ok(mut v) = names.vars.lock() {
                     *v = vm.variable_names().into_iter().map(str::to_string).collect();
                 }
@@ -351,6 +359,9 @@ pub fn main(opts: &Options) -> i32 {
                 while let Ok(FromVm::Settled(s)) = from_vm.try_recv() {
                     show(&printer, s);
                 }
+                // Busy from now on, so that a Ctrl-C (a signal while the editor is not reading)
+                // pressed before the machine's first tick of this line still interrupts it.
+                busy.store(true, Ordering::Relaxed);
                 if to_vm.send(ToVm::Line(text.clone(), entry)).is_err() {
                     break;
                 }

@@ -111,7 +111,7 @@ fn disasm_prints_ops_with_source_lines_and_does_not_run() {
     assert!(!out.contains("\nno\n"), "the program must not run");
     assert!(out.contains("word print"), "{out}");
     assert!(out.contains("symbol f"), "{out}");
-    assert!(out.contains("<e1>:2"), "{out}");
+    assert!(out.contains("line 2"), "{out}");
     assert!(out.contains("fast Add"), "nested compound listed: {out}");
 }
 

@@ -1,4 +1,5 @@
-//! `just bench` (§10): Back against gforth-fast and python3, side by side in one run.
+//! The benchmark command of §10 (`just bench` in the spec): Back against gforth-fast and python3,
+//! side by side in one run.
 //!
 //! ```text
 //! cargo run --release -p back-lang --example bench [-- --quick] [-- --no-install] [-- --strict]
@@ -152,15 +153,36 @@ fn back_once(builtins: &Arc<Builtins>, text: &str) -> Result<BackRun, String> {
     let dt = t0.elapsed();
     let allocs = ALLOCS.load(Ordering::Relaxed) - a0;
     outcome?;
-    if vm.data_stack().len() != 0 {
+    if !vm.data_stack().is_empty() {
         return Err(format!("program left {} values on the stack", vm.data_stack().len()));
     }
-    Ok(BackRun {
-        best: dt,
-        // The last tick ends short of its budget: count it as half of one.
-        words: full_ticks * budget + budget / 2,
-        allocs,
-    })
+    // The last tick ends short of its budget: count it as half of one, or exactly (below) when
+    // that could be off by more than 0.05%.
+    let words =
+        if full_ticks < 1000 { exact_words(builtins, text, full_ticks)? } else { full_ticks * budget + budget / 2 };
+    Ok(BackRun { best: dt, words, allocs })
+}
+
+/// Words the program runs, exactly: `full_ticks` whole ticks, then the rest one word per tick.
+/// Untimed.
+fn exact_words(builtins: &Arc<Builtins>, text: &str, full_ticks: u64) -> Result<u64, String> {
+    let mut vm = Vm::new(builtins.clone(), "bench");
+    vm.submit("<bench>", text).map_err(|e| e.render())?;
+    let budget = vm.limits().budget;
+    for _ in 0..full_ticks {
+        if !matches!(vm.tick(), Tick::Budget) {
+            return Err("the program ran differently the second time".into());
+        }
+    }
+    vm.set_budget(1);
+    let mut words = full_ticks * budget;
+    loop {
+        match vm.tick() {
+            Tick::Budget | Tick::Yielded => words += 1,
+            Tick::Idle => return Ok(words),
+            other => return Err(format!("unexpected tick outcome {other:?}")),
+        }
+    }
 }
 
 fn back_best(builtins: &Arc<Builtins>, text: &str, reps: usize) -> Result<BackRun, String> {
@@ -372,7 +394,17 @@ fn main() {
     // --- python3 ------------------------------------------------------------------------------
     let mut py: Vec<Option<f64>> = vec![None; 3];
     let mut py_startup = None;
-    match on_path("python3") {
+    // The interpreter itself, not a shim in front of it (pyenv's costs ~70 ms a start).
+    let python = on_path("python3").map(|p| {
+        Command::new(&p)
+            .args(["-c", "import sys; print(sys.executable)"])
+            .output()
+            .ok()
+            .map(|o| PathBuf::from(String::from_utf8_lossy(&o.stdout).trim()))
+            .filter(|q| q.is_file())
+            .unwrap_or(p)
+    });
+    match python {
         None => println!("NOTE: python3 is not on PATH; the python3 column is skipped."),
         Some(p) => {
             eprintln!("python3 …");
@@ -455,7 +487,8 @@ fn main() {
     let mut gate_failed = false;
     for i in 0..3 {
         let b = back[i].as_ref().map(|(r, u)| r.best.as_secs_f64() * 1e9 / *u as f64);
-        let ratio = b.zip(gf[i]).map(|(b, g)| b / g);
+        // A run too short to stand out from start-up noise measures nothing.
+        let ratio = b.zip(gf[i].filter(|g| *g > 0.0)).map(|(b, g)| b / g);
         let verdict = match ratio {
             Some(r) if r <= GATE => format!("{r:.2} PASS"),
             Some(r) => {
@@ -467,7 +500,7 @@ fn main() {
             }
             None => "-".into(),
         };
-        let pyr = b.zip(py[i]).map(|(b, p)| format!("{:.1}x", p / b));
+        let pyr = b.zip(py[i].filter(|p| *p > 0.0)).map(|(b, p)| format!("{:.1}x", p / b));
         println!(
             "{:<30} {:>10} {:>12} {:>10} {:>13} {:>13}",
             back_progs[i].0,
@@ -482,6 +515,12 @@ fn main() {
         "(gate: Back/gforth ≤ {GATE:.1} for the counted loop and fib, §10; the countdown is \
          reported against the same bar; python3/Back goal ≥ 10x, not a gate)"
     );
+    if o.quick {
+        println!(
+            "(--quick: the sizes are too small for gforth-fast and python3 to rise above their \
+             start-up noise; their columns and the verdicts mean nothing here)"
+        );
+    }
     println!();
     println!("heap allocations during each Back run (§10: none per executed word in steady state):");
     for (i, r) in back.iter().enumerate() {

@@ -60,6 +60,27 @@ pub enum Op {
     Fast(FastOp, &'static Spelling),
     /// `( … -- … )` resolve the symbol (a variable) and execute its value.
     Symbol(SymbolId),
+    /// Superinstruction for `k +` (and `-` `*` `<` `>` `<=` `>=`) on an Int: `( a -- r )`. The
+    /// next op stays in place: run as a single word (step mode, or a non-Int operand) this op is
+    /// just `PushInt(k)` and the next op runs on its own.
+    IntThen(i64, FastOp),
+    /// Superinstruction for `( t ) ( e ) ifte` with two compound literals: `( cond -- … )` calls
+    /// one of them directly. Run as a single word it is `PushConst(t)`.
+    IfteConst(u32, u32),
+    /// Superinstruction for `( t ) ift` with a compound literal: `( cond -- … )`. Run as a single
+    /// word it is `PushConst(t)`.
+    IftConst(u32),
+}
+
+impl Op {
+    /// What this op does when it runs as one word on its own (a superinstruction's first word).
+    pub fn single(self) -> Op {
+        match self {
+            Op::IntThen(k, _) => Op::PushInt(k),
+            Op::IfteConst(t, _) | Op::IftConst(t) => Op::PushConst(t),
+            op => op,
+        }
+    }
 }
 
 /// The compiled form of one body.
@@ -116,7 +137,36 @@ pub fn lower(builtins: &Builtins, elems: &[Value], spans: Option<&[Span]>, sourc
         }
         i += 1;
     }
+    fuse(&mut c);
     c
+}
+
+/// Peephole pass: marks the first op of frequent sequences as a superinstruction (see [`Op`]).
+fn fuse(c: &mut Chunk) {
+    let is_compound = |c: &Chunk, k: u32| matches!(c.consts.get(k as usize), Some(Value::Compound(_)));
+    for i in 0..c.ops.len() {
+        let next = c.ops.get(i + 1).copied();
+        let fused = match (c.ops[i], next, c.ops.get(i + 2).copied()) {
+            (
+                Op::PushInt(k),
+                Some(Op::Fast(
+                    f @ (FastOp::Add | FastOp::Sub | FastOp::Mul | FastOp::Lt | FastOp::Gt | FastOp::Le | FastOp::Ge),
+                    _,
+                )),
+                _,
+            ) => Some(Op::IntThen(k, f)),
+            (Op::PushConst(t), Some(Op::PushConst(e)), Some(Op::Fast(FastOp::Ifte, _)))
+                if is_compound(c, t) && is_compound(c, e) =>
+            {
+                Some(Op::IfteConst(t, e))
+            }
+            (Op::PushConst(t), Some(Op::Fast(FastOp::Ift, _)), _) if is_compound(c, t) => Some(Op::IftConst(t)),
+            _ => None,
+        };
+        if let Some(op) = fused {
+            c.ops[i] = op;
+        }
+    }
 }
 
 /// The `--disasm` listing of a chunk and, after it, of every compound constant inside it.
@@ -140,12 +190,28 @@ pub fn disassemble(chunk: &Chunk, title: &str, out: &mut String) {
             Op::Word(w) => format!("word {}", w.name),
             Op::Fast(f, w) => format!("fast {:?} ({})", f, w.name),
             Op::Symbol(s) => format!("symbol {}", crate::dictionary::symbol_name(*s)),
+            Op::IntThen(k, f) => format!("int_then {k} {f:?} (with the next op)"),
+            Op::IfteConst(t, e) => {
+                for k in [t, e] {
+                    if let Some(Value::Compound(cc)) = chunk.consts.get(*k as usize) {
+                        nested.push((format!("{title}/{ip}#{k}"), cc.clone()));
+                    }
+                }
+                format!("ifte_const #{t} #{e} (with the next 2 ops)")
+            }
+            Op::IftConst(t) => {
+                if let Some(Value::Compound(cc)) = chunk.consts.get(*t as usize) {
+                    nested.push((format!("{title}/{ip}#{t}"), cc.clone()));
+                }
+                format!("ift_const #{t} (with the next op)")
+            }
         };
         let mut line_info = String::new();
         if let (Some(src), Some(sp)) = (&chunk.source, chunk.span(ip)) {
             let (line, _) = src.line_col(sp.start);
+            line_info = format!("  line {line}");
             if line != last_line {
-                line_info = format!("  ; {}:{} | {}", src.name, line, src.line_text(line).trim());
+                line_info.push_str(&format!("  | {}", src.line_text(line).trim()));
                 last_line = line;
             }
         }

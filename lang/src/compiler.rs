@@ -130,7 +130,8 @@ impl<'b> Compiler<'b> {
         }
         let mut e = self.err(K::InvalidToken, format!("invalid token `{bare}`"), span);
         let names = self.builtins.all_names();
-        if let Some(m) = crate::suggest::close_match(bare, &names) {
+        // Short tokens such as `@` are close to too many punctuation words to suggest one.
+        if let Some(m) = crate::suggest::close_match(bare, &names).filter(|_| bare.chars().count() >= 3) {
             e.help = Some(format!("did you mean `{m}`?"));
         }
         Err(e)

@@ -57,9 +57,14 @@ pub struct TraceEntry {
     pub called_at: Option<Location>,
 }
 
-/// A runtime error of one word (spec §5): message, location, trace.
+/// A runtime error of one word (spec §5): message, location, trace. Boxed, so that the
+/// `Result`s of the VM's hot paths stay one word wide; its fields are reached through `Deref`.
 #[derive(Clone, Debug)]
-pub struct RuntimeError {
+pub struct RuntimeError(Box<RuntimeErrorDetail>);
+
+/// The fields of a [`RuntimeError`].
+#[derive(Clone, Debug)]
+pub struct RuntimeErrorDetail {
     pub message: String,
     /// An extra `help: …` line (close-match suggestions).
     pub help: Option<String>,
@@ -71,7 +76,13 @@ pub struct RuntimeError {
 
 impl RuntimeError {
     pub fn new(message: impl Into<String>) -> Self {
-        RuntimeError { message: message.into(), help: None, location: None, trace: Vec::new(), thread: None }
+        RuntimeError(Box::new(RuntimeErrorDetail {
+            message: message.into(),
+            help: None,
+            location: None,
+            trace: Vec::new(),
+            thread: None,
+        }))
     }
 
     pub fn with_help(mut self, help: impl Into<String>) -> Self {
@@ -148,6 +159,20 @@ impl fmt::Display for CompileError {
 impl fmt::Display for RuntimeError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.message)
+    }
+}
+
+impl std::ops::Deref for RuntimeError {
+    type Target = RuntimeErrorDetail;
+
+    fn deref(&self) -> &RuntimeErrorDetail {
+        &self.0
+    }
+}
+
+impl std::ops::DerefMut for RuntimeError {
+    fn deref_mut(&mut self) -> &mut RuntimeErrorDetail {
+        &mut self.0
     }
 }
 

@@ -54,7 +54,7 @@ impl Vm {
     /// returned; an interrupt is returned as `Ok(Tick::Interrupted)`.
     pub fn run_until_idle(&mut self) -> Result<Tick, Error> {
         loop {
-            for e in self.deliver_mail() {
+            if let Some(e) = self.deliver_mail().into_iter().next() {
                 return Err(e.into());
             }
             match self.tick() {

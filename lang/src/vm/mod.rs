@@ -153,23 +153,72 @@ impl Machine {
     }
 }
 
-/// Progress of a `while` frame.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum WhilePhase {
-    Cond,
-    Test,
-    Body,
-}
-
 /// One call-stack entry: a compiled body, or a native loop with a small state (§10).
 pub(crate) enum Frame {
-    Code { comp: Rc<Compound>, ip: u32, label: Option<SymbolId>, site: Option<Location>, top: bool },
-    Replicate { x: Value, left: i64, site: Option<Location> },
-    While { cond: Rc<Compound>, body: Rc<Compound>, collapsed: bool, phase: WhilePhase, site: Option<Location> },
-    Map { list: Rc<Compound>, next: usize, f: Value, site: Option<Location> },
-    Filter { list: Rc<Compound>, next: usize, p: Value, checking: bool, site: Option<Location> },
-    Time { t0: f64 },
-    Pending { word: &'static Spelling, args: Vec<Value>, spin: bool, site: Option<Location> },
+    /// A compiled body; `repeat` more runs follow this one (`replicateWord` of a compound).
+    Code {
+        comp: Rc<Compound>,
+        ip: u32,
+        repeat: u64,
+        label: Option<SymbolId>,
+        site: Option<Location>,
+        top: bool,
+    },
+    Replicate {
+        x: Value,
+        left: i64,
+        site: Option<Location>,
+    },
+    /// `while`/`whileCollapsed`: runs the ops of `cond` (or of `body` when `in_body`) at `ip`
+    /// itself, so a turn of the loop pushes no frame.
+    While {
+        cond: Rc<Compound>,
+        body: Rc<Compound>,
+        collapsed: bool,
+        in_body: bool,
+        ip: u32,
+        site: Option<Location>,
+    },
+    Map {
+        list: Rc<Compound>,
+        next: usize,
+        f: Value,
+        site: Option<Location>,
+    },
+    Filter {
+        list: Rc<Compound>,
+        next: usize,
+        p: Value,
+        checking: bool,
+        site: Option<Location>,
+    },
+    Time {
+        t0: f64,
+    },
+    Pending {
+        word: &'static Spelling,
+        args: Vec<Value>,
+        spin: bool,
+        site: Option<Location>,
+    },
+}
+
+impl Frame {
+    /// The body this frame is running, its next op, and whether the frame ends with that body
+    /// (so that its last op is a tail position).
+    fn code(&self) -> Option<(&Rc<Compound>, u32, bool)> {
+        match self {
+            Frame::Code { comp, ip, repeat, .. } => Some((comp, *ip, *repeat == 0)),
+            Frame::While { cond, body, in_body, ip, .. } => Some((if *in_body { body } else { cond }, *ip, false)),
+            _ => None,
+        }
+    }
+
+    fn set_ip(&mut self, next: u32) {
+        if let Frame::Code { ip, .. } | Frame::While { ip, .. } = self {
+            *ip = next;
+        }
+    }
 }
 
 /// A Back machine.
@@ -324,7 +373,7 @@ impl Vm {
             self.m.paused = true;
             return Ok(());
         }
-        self.frames.push(Frame::Code { comp, ip: 0, label: None, site: None, top: true });
+        self.frames.push(Frame::Code { comp, ip: 0, repeat: 0, label: None, site: None, top: true });
         Ok(())
     }
 
@@ -365,18 +414,148 @@ impl Vm {
                     break Tick::Interrupted;
                 }
             }
-            until_check -= 1;
-            if self.frames.is_empty() {
-                break Tick::Idle;
+            let Some(top) = self.frames.len().checked_sub(1) else { break Tick::Idle };
+            // The fast path: straight-line ops of the top code frame, run here without leaving
+            // the loop, and calls of compounds; anything else (words, errors) goes through `step`.
+            if let Some((comp, ip, can_tail)) = self.frames[top].code() {
+                let Some(chunk) = comp.chunk.get() else {
+                    self.frames.pop();
+                    break Tick::Error(self.fail(RuntimeError::internal("frame without bytecode")));
+                };
+                let ops = &chunk.ops[..];
+                let n_ops = ops.len();
+                let mut i = ip as usize;
+                let limit = self.m.limits.data_stack;
+                let room = self.frames.len() < self.m.limits.call_depth;
+                let data = &mut self.data;
+                let m = &self.m;
+                let act = loop {
+                    let Some(&op) = ops.get(i) else { break Act::Done };
+                    // Superinstructions only when no flag asks to look at every word.
+                    let fused = !m.attention;
+                    match op {
+                        Op::PushInt(n) => data.push(Value::Int(n)),
+                        Op::PushDouble(d) => data.push(Value::Double(d)),
+                        Op::PushConst(k) | Op::Quote(k) => match chunk.consts.get(k as usize) {
+                            Some(v) => data.push(v.clone()),
+                            None => break Act::Generic,
+                        },
+                        Op::IntThen(k, f) => {
+                            if fused && int_then(data, k, f) {
+                                i += 1;
+                            } else {
+                                data.push(Value::Int(k));
+                            }
+                        }
+                        Op::IfteConst(t, e) if fused && room && !data.is_empty() => {
+                            let cond = data.pop().is_some_and(|c| c.truthy());
+                            let Some(Value::Compound(c)) = chunk.consts.get((if cond { t } else { e }) as usize) else {
+                                break Act::Generic;
+                            };
+                            i += 3;
+                            let tail = i >= ops.len() && can_tail;
+                            break Act::Call { callee: c.clone(), label: None, site: None, tail, next: i };
+                        }
+                        Op::IftConst(t) if fused && room && !data.is_empty() => {
+                            let cond = data.pop().is_some_and(|c| c.truthy());
+                            i += 2;
+                            if cond {
+                                let Some(Value::Compound(c)) = chunk.consts.get(t as usize) else { break Act::Generic };
+                                let tail = i >= ops.len() && can_tail;
+                                break Act::Call { callee: c.clone(), label: None, site: None, tail, next: i };
+                            }
+                            i -= 1;
+                        }
+                        Op::Fast(f, _) if fast_inline(data, f) => {}
+                        Op::Symbol(s) if room => match m.var(s) {
+                            Some(Value::Compound(c)) if !c.elems.is_empty() && c.chunk.get().is_some() => {
+                                i += 1;
+                                let tail = i >= ops.len() && can_tail;
+                                // A tail call removes the caller, so it keeps the call site itself;
+                                // otherwise the trace finds it in the caller frame below.
+                                let site = match (&chunk.source, chunk.span(i - 1)) {
+                                    (Some(src), Some(span)) if tail => Some(Location { source: src.clone(), span }),
+                                    _ => None,
+                                };
+                                break Act::Call { callee: c.clone(), label: Some(s), site, tail, next: i };
+                            }
+                            _ => break Act::Generic,
+                        },
+                        _ => break Act::Generic,
+                    }
+                    i += 1;
+                    budget -= 1;
+                    until_check -= 1;
+                    if budget == 0 || until_check == 0 || m.attention || data.len() > limit {
+                        break Act::Next(i);
+                    }
+                };
+                match act {
+                    Act::Done => {
+                        if let Err(e) = self.frame_done() {
+                            break Tick::Error(self.fail(e));
+                        }
+                        if self.m.attention {
+                            if let Some(t) = self.after_word() {
+                                break t;
+                            }
+                        }
+                        continue;
+                    }
+                    Act::Next(next) => {
+                        self.frames[top].set_ip(next as u32);
+                        // Finish a body that just ended before anything can pause here, so that
+                        // an interrupt never falls between a loop's condition and its test.
+                        if next >= n_ops {
+                            if let Err(e) = self.frame_done() {
+                                break Tick::Error(self.fail(e));
+                            }
+                        }
+                        if self.data.len() > limit {
+                            break Tick::Error(self.data_overflow());
+                        }
+                        if self.m.attention {
+                            if let Some(t) = self.after_word() {
+                                break t;
+                            }
+                        }
+                        if budget == 0 {
+                            break Tick::Budget;
+                        }
+                        continue;
+                    }
+                    Act::Call { callee, label, site, tail, next } => {
+                        let builtins = &self.builtins;
+                        callee.chunk.get_or_init(|| lower(builtins, &callee.elems, None, None));
+                        let frame = Frame::Code { comp: callee, ip: 0, repeat: 0, label, site, top: false };
+                        if tail {
+                            // §4.4: the frame goes before its last element runs; reuse its slot.
+                            self.frames[top] = frame;
+                        } else {
+                            self.frames[top].set_ip(next as u32);
+                            self.frames.push(frame);
+                        }
+                        budget -= 1;
+                        until_check = until_check.saturating_sub(1);
+                        if self.m.attention {
+                            if let Some(t) = self.after_word() {
+                                break t;
+                            }
+                        }
+                        if budget == 0 {
+                            break Tick::Budget;
+                        }
+                        continue;
+                    }
+                    Act::Generic => self.frames[top].set_ip(i as u32),
+                }
             }
+            until_check = until_check.saturating_sub(1);
             if let Err(e) = self.step() {
                 break Tick::Error(self.fail(e));
             }
             if self.data.len() > self.m.limits.data_stack {
-                let limit = self.m.limits.data_stack;
-                self.data.truncate(limit);
-                let e = RuntimeError::new(format!("data stack overflow (more than {limit} values)"));
-                break Tick::Error(self.fail(e));
+                break Tick::Error(self.data_overflow());
             }
             if self.m.attention {
                 if let Some(t) = self.after_word() {
@@ -390,6 +569,13 @@ impl Vm {
         };
         let _ = self.m.out.flush();
         t
+    }
+
+    /// The data-stack limit of §5.4 was passed: an error, with the stack cut back to the limit.
+    fn data_overflow(&mut self) -> RuntimeError {
+        let limit = self.m.limits.data_stack;
+        self.data.truncate(limit);
+        self.fail(RuntimeError::new(format!("data stack overflow (more than {limit} values)")))
     }
 
     /// The checks of §4.5 that follow a word when a flag asked for them.
@@ -427,11 +613,20 @@ impl Vm {
         let mut trace = vec![];
         let held = self.held.take();
         let cur = if self.cur_frame == usize::MAX { held.as_ref() } else { None };
-        for f in cur.into_iter().chain(self.frames.iter().rev()) {
+        let chain: Vec<&Frame> = cur.into_iter().chain(self.frames.iter().rev()).collect();
+        for (k, f) in chain.iter().enumerate() {
             if let Frame::Code { label, site, top: false, .. } = f {
-                trace.push(TraceEntry { name: label.map(|s| symbol_name(s).to_string()), called_at: site.clone() });
+                // A call that was not a tail call: its site is the caller's current op.
+                let called_at = site.clone().or_else(|| {
+                    let (comp, ip, _) = chain.get(k + 1)?.code()?;
+                    label.as_ref()?;
+                    let ch = comp.chunk.get()?;
+                    Some(Location { source: ch.source.clone()?, span: ch.span((ip as usize).checked_sub(1)?)? })
+                });
+                trace.push(TraceEntry { name: label.map(|s| symbol_name(s).to_string()), called_at });
             }
         }
+        drop(chain);
         e.trace = trace;
         drop(held);
         self.m.paused = true;
@@ -444,12 +639,17 @@ impl Vm {
     /// The span of the op that was running, or of the nearest enclosing frame that has one.
     fn error_location(&self) -> Option<Location> {
         let loc = |f: &Frame, ip: Option<usize>| -> Option<Location> {
-            match f {
-                Frame::Code { comp, ip: next, .. } => {
-                    let ch = comp.chunk.get()?;
-                    let ip = ip.unwrap_or((*next as usize).saturating_sub(1));
+            if let Some((comp, next, _)) = f.code() {
+                let at = comp.chunk.get().and_then(|ch| {
+                    let ip = ip.unwrap_or((next as usize).saturating_sub(1));
                     Some(Location { source: ch.source.clone()?, span: ch.span(ip)? })
+                });
+                if at.is_some() {
+                    return at;
                 }
+            }
+            match f {
+                Frame::Code { .. } => None,
                 Frame::Replicate { site, .. }
                 | Frame::While { site, .. }
                 | Frame::Map { site, .. }
@@ -473,79 +673,112 @@ impl Vm {
     /// Runs one word of the top frame (§4.3, §4.4).
     fn step(&mut self) -> Result<(), RuntimeError> {
         let top = self.frames.len() - 1;
-        let frame = &mut self.frames[top];
-        match frame {
-            Frame::Code { comp, ip, .. } => {
-                let i = *ip as usize;
-                let Some(chunk) = comp.chunk.get() else {
+        let Some((comp, ip, can_tail)) = self.frames[top].code().map(|(c, ip, t)| (c.clone(), ip as usize, t)) else {
+            self.cur_frame = usize::MAX - 1;
+            let r = self.native_frame();
+            if r.is_ok() {
+                self.held = None;
+            }
+            return r;
+        };
+        let Some(chunk) = comp.chunk.get() else {
+            self.frames.pop();
+            return Err(RuntimeError::internal("frame without bytecode"));
+        };
+        let Some(op) = chunk.ops.get(ip).map(|o| o.single()) else {
+            return self.frame_done();
+        };
+        self.frames[top].set_ip(ip as u32 + 1);
+        let last = ip + 1 >= chunk.ops.len() && can_tail;
+        self.cur_ip = ip;
+        match op {
+            Op::PushInt(n) => {
+                if last {
                     self.frames.pop();
-                    return Err(RuntimeError::internal("frame without bytecode"));
-                };
-                let Some(&op) = chunk.ops.get(i) else {
+                }
+                self.data.push(Value::Int(n));
+                Ok(())
+            }
+            Op::PushDouble(d) => {
+                if last {
                     self.frames.pop();
-                    return Ok(());
-                };
-                *ip += 1;
-                let last = i + 1 >= chunk.ops.len();
-                self.cur_ip = i;
-                match op {
-                    Op::PushInt(n) => {
-                        if last {
-                            self.frames.pop();
-                        }
-                        self.data.push(Value::Int(n));
+                }
+                self.data.push(Value::Double(d));
+                Ok(())
+            }
+            Op::PushConst(k) | Op::Quote(k) => {
+                let v = chunk.consts.get(k as usize).cloned();
+                if last {
+                    self.frames.pop();
+                }
+                match v {
+                    Some(v) => {
+                        self.data.push(v);
                         Ok(())
                     }
-                    Op::PushDouble(d) => {
-                        if last {
-                            self.frames.pop();
-                        }
-                        self.data.push(Value::Double(d));
-                        Ok(())
-                    }
-                    Op::PushConst(k) | Op::Quote(k) => {
-                        let v = chunk.consts.get(k as usize).cloned();
-                        if last {
-                            self.frames.pop();
-                        }
-                        match v {
-                            Some(v) => {
-                                self.data.push(v);
-                                Ok(())
-                            }
-                            None => Err(RuntimeError::internal("constant out of range")),
-                        }
-                    }
-                    op => {
-                        if last {
-                            self.held = self.frames.pop();
-                            self.cur_frame = usize::MAX;
-                        } else {
-                            self.cur_frame = top;
-                        }
-                        let r = match op {
-                            Op::Fast(f, w) => self.fast(f, w),
-                            Op::Word(w) => self.run_word(w),
-                            Op::Symbol(s) => self.run_symbol(s),
-                            Op::DanglingQuote => Err(RuntimeError::new("`'` has nothing to quote")),
-                            _ => Ok(()),
-                        };
-                        if r.is_ok() {
-                            self.held = None;
-                        }
-                        r
-                    }
+                    None => Err(RuntimeError::internal("constant out of range")),
                 }
             }
-            _ => {
-                self.cur_frame = usize::MAX - 1;
-                let r = self.native_frame();
+            op => {
+                if last {
+                    self.held = self.frames.pop();
+                    self.cur_frame = usize::MAX;
+                } else {
+                    self.cur_frame = top;
+                }
+                let r = match op {
+                    Op::Fast(f, w) => self.fast(f, w),
+                    Op::Word(w) => self.run_word(w),
+                    Op::Symbol(s) => self.run_symbol(s),
+                    Op::DanglingQuote => Err(RuntimeError::new("`'` has nothing to quote")),
+                    _ => Ok(()),
+                };
                 if r.is_ok() {
                     self.held = None;
                 }
                 r
             }
         }
+    }
+
+    /// The top frame ran out of ops: a code frame restarts (`replicateWord`) or returns; a
+    /// `while` frame tests its condition's flag or goes back to the condition.
+    fn frame_done(&mut self) -> Result<(), RuntimeError> {
+        let Some(frame) = self.frames.last_mut() else { return Ok(()) };
+        match frame {
+            Frame::Code { repeat, ip, .. } if *repeat > 0 => {
+                *repeat -= 1;
+                *ip = 0;
+            }
+            Frame::While { in_body: in_body @ false, ip, collapsed, .. } => match self.data.pop() {
+                Some(flag) if flag.truthy() => {
+                    *in_body = true;
+                    *ip = 0;
+                }
+                Some(_) => {
+                    self.frames.pop();
+                }
+                None => {
+                    let w = if *collapsed { "whileCollapsed" } else { "while" };
+                    self.held = self.frames.pop();
+                    self.cur_frame = usize::MAX - 1;
+                    return Err(RuntimeError::new(format!(
+                        "stack underflow: `{w}` needs 1 value, found 0 (the condition left nothing)"
+                    )));
+                }
+            },
+            Frame::While { in_body, ip, collapsed, .. } => {
+                *in_body = false;
+                *ip = 0;
+                if !*collapsed {
+                    self.m.end_tick(None);
+                }
+            }
+            _ => {
+                self.frames.pop();
+            }
+        }
+        Ok(())
     }
 
     /// One turn of a native loop frame on top of the call stack.
@@ -566,40 +799,6 @@ impl Vm {
                 };
                 self.execute(x, None)
             }
-            Frame::While { cond, body, collapsed, phase, .. } => match *phase {
-                WhilePhase::Cond => {
-                    *phase = WhilePhase::Test;
-                    let c = cond.clone();
-                    self.call(c, None)
-                }
-                WhilePhase::Test => {
-                    let (b, coll) = (body.clone(), *collapsed);
-                    let Some(flag) = self.data.pop() else {
-                        self.held = self.frames.pop();
-                        self.cur_frame = usize::MAX;
-                        let w = if coll { "whileCollapsed" } else { "while" };
-                        return Err(RuntimeError::new(format!(
-                            "stack underflow: `{w}` needs 1 value, found 0 (the condition left nothing)"
-                        )));
-                    };
-                    if flag.truthy() {
-                        if let Some(Frame::While { phase, .. }) = self.frames.last_mut() {
-                            *phase = WhilePhase::Body;
-                        }
-                        self.call(b, None)
-                    } else {
-                        self.frames.pop();
-                        Ok(())
-                    }
-                }
-                WhilePhase::Body => {
-                    *phase = WhilePhase::Cond;
-                    if !*collapsed {
-                        self.m.end_tick(None);
-                    }
-                    Ok(())
-                }
-            },
             Frame::Map { list, next, f, .. } => {
                 if let Some(e) = list.elems.get(*next) {
                     *next += 1;
@@ -661,7 +860,7 @@ impl Vm {
                 self.cur_frame = usize::MAX;
                 self.run_word(word)
             }
-            Frame::Code { .. } => Ok(()),
+            Frame::Code { .. } | Frame::While { .. } => Ok(()),
         }
     }
 
@@ -678,19 +877,18 @@ impl Vm {
         }
         let builtins = &self.builtins;
         c.chunk.get_or_init(|| lower(builtins, &c.elems, None, None));
-        let site = if label.is_some() { self.current_location() } else { None };
-        self.frames.push(Frame::Code { comp: c, ip: 0, label, site, top: false });
+        // Only a tail call (its caller already gone) keeps the site; see `fail`.
+        let site = if label.is_some() && self.cur_frame == usize::MAX { self.current_location() } else { None };
+        self.frames.push(Frame::Code { comp: c, ip: 0, repeat: 0, label, site, top: false });
         Ok(())
     }
 
     /// Where the running op is (for `called at`).
     fn current_location(&self) -> Option<Location> {
         let f = if self.cur_frame == usize::MAX { self.held.as_ref() } else { self.frames.get(self.cur_frame) };
-        if let Some(Frame::Code { comp, .. }) = f {
-            let ch = comp.chunk.get()?;
-            return Some(Location { source: ch.source.clone()?, span: ch.span(self.cur_ip)? });
-        }
-        None
+        let (comp, _, _) = f?.code()?;
+        let ch = comp.chunk.get()?;
+        Some(Location { source: ch.source.clone()?, span: ch.span(self.cur_ip)? })
     }
 
     /// Resolves a symbol (§4.3) and executes the result.
@@ -796,10 +994,8 @@ impl Vm {
         };
         // The source of the running op, for `import` (borrows fields disjoint from the stack).
         let cur = if self.cur_frame == usize::MAX { self.held.as_ref() } else { self.frames.get(self.cur_frame) };
-        let origin = match cur {
-            Some(Frame::Code { comp, .. }) => comp.chunk.get().and_then(|c| c.source.as_ref()),
-            _ => None,
-        };
+        let origin =
+            cur.and_then(Frame::code).and_then(|(comp, _, _)| comp.chunk.get()).and_then(|c| c.source.as_ref());
         let mut ctx = Ctx {
             stack: &mut self.data,
             m: &mut self.m,
@@ -867,7 +1063,25 @@ impl Vm {
         let site = self.site_for_native();
         match c {
             Control::While { cond, body, collapsed } => {
-                self.frames.push(Frame::While { cond, body, collapsed, phase: WhilePhase::Cond, site })
+                let builtins = &self.builtins;
+                cond.chunk.get_or_init(|| lower(builtins, &cond.elems, None, None));
+                body.chunk.get_or_init(|| lower(builtins, &body.elems, None, None));
+                self.frames.push(Frame::While { cond, body, collapsed, in_body: false, ip: 0, site })
+            }
+            Control::Replicate { x: Value::Compound(c), n } => {
+                // One frame that restarts itself: no frame push per run (§10 native loop frames).
+                if n > 0 && !c.elems.is_empty() {
+                    let builtins = &self.builtins;
+                    c.chunk.get_or_init(|| lower(builtins, &c.elems, None, None));
+                    self.frames.push(Frame::Code {
+                        comp: c,
+                        ip: 0,
+                        repeat: (n - 1) as u64,
+                        label: None,
+                        site: None,
+                        top: false,
+                    })
+                }
             }
             Control::Replicate { x, n } => {
                 if n > 0 {
@@ -977,36 +1191,48 @@ impl Vm {
         let mut out = vec![];
         for f in self.frames.iter().rev() {
             match f {
-                Frame::Code { comp, ip, .. } => {
+                Frame::Code { comp, ip, repeat, .. } => {
                     let start = comp
                         .chunk
                         .get()
                         .and_then(|ch| ch.elem_of.get(*ip as usize).copied())
                         .map_or(comp.elems.len(), |e| e as usize);
                     out.extend(comp.elems[start.min(comp.elems.len())..].iter().cloned());
+                    if *repeat > 0 {
+                        let x = Value::Compound(comp.clone());
+                        out.extend([
+                            Value::Word(core.quote),
+                            x,
+                            Value::Int(*repeat as i64),
+                            Value::Word(core.replicate),
+                        ]);
+                    }
                 }
                 Frame::Replicate { x, left, .. } => {
                     out.extend([Value::Word(core.quote), x.clone(), Value::Int(*left), Value::Word(core.replicate)])
                 }
-                Frame::While { cond, body, collapsed, phase, .. } => {
+                Frame::While { cond, body, collapsed, in_body, ip, .. } => {
                     let w = if *collapsed { core.while_collapsed } else { core.while_ };
                     let (c, b) = (Value::Compound(cond.clone()), Value::Compound(body.clone()));
-                    match phase {
-                        WhilePhase::Cond => out.extend([c, b, Value::Word(w)]),
-                        WhilePhase::Test => {
-                            let mut inner: Vec<Value> = body.elems.clone();
-                            if !*collapsed {
-                                inner.push(Value::Word(core.yield_));
-                            }
-                            inner.extend([c, b, Value::Word(w)]);
-                            out.extend([Value::compound(inner), Value::Word(core.ift)]);
+                    let running = if *in_body { body } else { cond };
+                    let start = running
+                        .chunk
+                        .get()
+                        .and_then(|ch| ch.elem_of.get(*ip as usize).copied())
+                        .map_or(running.elems.len(), |e| e as usize);
+                    out.extend(running.elems[start.min(running.elems.len())..].iter().cloned());
+                    if *in_body {
+                        if !*collapsed {
+                            out.push(Value::Word(core.yield_));
                         }
-                        WhilePhase::Body => {
-                            if !*collapsed {
-                                out.push(Value::Word(core.yield_));
-                            }
-                            out.extend([c, b, Value::Word(w)]);
+                        out.extend([c, b, Value::Word(w)]);
+                    } else {
+                        let mut inner: Vec<Value> = body.elems.clone();
+                        if !*collapsed {
+                            inner.push(Value::Word(core.yield_));
                         }
+                        inner.extend([c, b, Value::Word(w)]);
+                        out.extend([Value::compound(inner), Value::Word(core.ift)]);
                     }
                 }
                 Frame::Map { list, next, f, .. } => {
@@ -1050,6 +1276,100 @@ impl Vm {
             }
         }
         out
+    }
+}
+
+/// How the fast path of `tick` left the top code frame.
+enum Act {
+    /// Ran out of ops: the frame returns or restarts.
+    Done,
+    /// Stopped after an op to look at the budget, the interrupt counter or a flag; `ip` to resume.
+    Next(usize),
+    /// The op at `ip` needs the general path.
+    Generic,
+    /// Call a compound (a tail call when `tail`); `next` is the caller's next op.
+    Call { callee: Rc<Compound>, label: Option<SymbolId>, site: Option<Location>, tail: bool, next: usize },
+}
+
+/// `k OP` on an Int on top of the stack, in place; `false` when the general path must run it.
+#[inline(always)]
+fn int_then(data: &mut [Value], k: i64, f: FastOp) -> bool {
+    let Some(Value::Int(a)) = data.last_mut() else { return false };
+    let r = match f {
+        FastOp::Add => a.checked_add(k),
+        FastOp::Sub => a.checked_sub(k),
+        FastOp::Mul => a.checked_mul(k),
+        FastOp::Lt => Some((*a < k) as i64),
+        FastOp::Gt => Some((*a > k) as i64),
+        FastOp::Le => Some((*a <= k) as i64),
+        FastOp::Ge => Some((*a >= k) as i64),
+        _ => None,
+    };
+    match r {
+        Some(r) => {
+            *a = r;
+            true
+        }
+        None => false,
+    }
+}
+
+/// Pops an Int top and overwrites the Int below it, with no drop glue on either.
+#[inline(always)]
+fn set_int_below_top(data: &mut Vec<Value>, r: i64) {
+    let n = data.len();
+    data.truncate(n - 1);
+    if let Some(Value::Int(a)) = data.last_mut() {
+        *a = r;
+    }
+}
+
+/// The common case of a dedicated op, done in place; `false` leaves it to the word's native.
+#[inline(always)]
+fn fast_inline(data: &mut Vec<Value>, f: FastOp) -> bool {
+    let n = data.len();
+    match f {
+        FastOp::Add | FastOp::Sub | FastOp::Mul if n >= 2 => {
+            let (Value::Int(a), Value::Int(b)) = (&data[n - 2], &data[n - 1]) else { return false };
+            let r = match f {
+                FastOp::Add => a.checked_add(*b),
+                FastOp::Sub => a.checked_sub(*b),
+                _ => a.checked_mul(*b),
+            };
+            let Some(r) = r else { return false };
+            set_int_below_top(data, r);
+            true
+        }
+        FastOp::Lt | FastOp::Gt | FastOp::Le | FastOp::Ge if n >= 2 => {
+            let (Value::Int(a), Value::Int(b)) = (&data[n - 2], &data[n - 1]) else { return false };
+            let r = match f {
+                FastOp::Lt => a < b,
+                FastOp::Gt => a > b,
+                FastOp::Le => a <= b,
+                _ => a >= b,
+            };
+            set_int_below_top(data, r as i64);
+            true
+        }
+        FastOp::Dup if n >= 1 => {
+            let v = data[n - 1].clone();
+            data.push(v);
+            true
+        }
+        FastOp::Swap if n >= 2 => {
+            data.swap(n - 1, n - 2);
+            true
+        }
+        FastOp::Pop if n >= 1 => {
+            data.pop();
+            true
+        }
+        FastOp::Over if n >= 2 => {
+            let v = data[n - 2].clone();
+            data.push(v);
+            true
+        }
+        _ => false,
     }
 }
 
