@@ -113,8 +113,12 @@ impl<'b> Compiler<'b> {
             }
             let core = self.builtins.core;
             if sp.word == core.quote.word {
+                // A quoted `'` is an operand, not a new quote: `' '` pushes the quote word.
+                let is_operand = self.top().quote_pending.is_some();
                 self.push(Value::Word(sp), span, Lit::Other)?;
-                self.top().quote_pending = Some(span);
+                if !is_operand {
+                    self.top().quote_pending = Some(span);
+                }
                 return Ok(());
             }
             let at_top = self.bodies.len() == 1 && self.top().quote_pending.is_none();

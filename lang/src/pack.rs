@@ -201,12 +201,57 @@ impl WordBuilder<'_> {
 /// forms of §7.3 inside a thread).
 #[derive(Debug)]
 pub(crate) enum Control {
-    While { cond: Rc<Compound>, body: Rc<Compound>, collapsed: bool },
-    Replicate { x: Value, n: i64 },
-    Map { list: Rc<Compound>, f: Value },
-    Filter { list: Rc<Compound>, p: Value },
-    Time { x: Value, t0: f64 },
+    While {
+        cond: Rc<Compound>,
+        body: Rc<Compound>,
+        collapsed: bool,
+    },
+    Replicate {
+        x: Value,
+        n: i64,
+    },
+    Map {
+        list: Rc<Compound>,
+        f: Value,
+    },
+    Filter {
+        list: Rc<Compound>,
+        p: Value,
+    },
+    Time {
+        x: Value,
+        t0: f64,
+    },
     Call(Rc<Compound>),
+    /// `accumulate`, `sum`, `prod`: push the elements, then execute f n-1 times.
+    Accumulate {
+        list: Rc<Compound>,
+        f: Value,
+    },
+    /// Code that runs next: in a thread it goes to the front of C (the waits' `t waitUntil`).
+    Insert(Vec<Value>),
+}
+
+/// Values a native popped before asking to execute something: if that execution fails at
+/// once, they go back on the stack (the restore rule for `exec`, `slip`, `ift`, `ifte`).
+#[derive(Debug, Default)]
+pub(crate) enum Undo {
+    #[default]
+    None,
+    One(Value),
+    Two(Value, Value),
+    Three(Value, Value, Value),
+}
+
+impl Undo {
+    pub(crate) fn restore(self, stack: &mut Vec<Value>) {
+        match self {
+            Undo::None => {}
+            Undo::One(a) => stack.push(a),
+            Undo::Two(a, b) => stack.extend([a, b]),
+            Undo::Three(a, b, c) => stack.extend([a, b, c]),
+        }
+    }
 }
 
 /// What a native asked for besides its stack effect.
@@ -214,7 +259,7 @@ pub(crate) enum Control {
 pub(crate) enum Effect {
     #[default]
     None,
-    Exec(Value),
+    Exec(Value, Undo),
     Control(Control),
     /// Not finished: keep the top `args` values with the word and poll it again later.
     Pending {
@@ -413,7 +458,12 @@ impl<'a> Ctx<'a> {
 
     /// Executes `v` (§4.3) once this native returns; inside a thread it goes to the front of C.
     pub fn exec(&mut self, v: Value) {
-        self.effect = Effect::Exec(v);
+        self.effect = Effect::Exec(v, Undo::None);
+    }
+
+    /// Like [`Ctx::exec`], for a native that popped `undo`: they go back if `v` fails at once.
+    pub(crate) fn exec_undo(&mut self, v: Value, undo: Undo) {
+        self.effect = Effect::Exec(v, undo);
     }
 
     /// A pending native: not finished. The top `args` values stay with the word, which is polled

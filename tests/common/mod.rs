@@ -32,7 +32,11 @@ pub fn run_until_idle(vm: &mut Vm, errors: &mut Vec<String>, limit: Duration) ->
             errors.push("harness: timed out".into());
             return false;
         }
+        for e in vm.deliver_mail() {
+            errors.push(e.render());
+        }
         match vm.tick() {
+            Tick::Idle | Tick::Paused if vm.has_mail() => {}
             Tick::Idle | Tick::Paused => return true,
             Tick::Interrupted => return true,
             Tick::Yielded | Tick::Budget => {}

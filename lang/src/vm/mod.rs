@@ -9,7 +9,7 @@ use crate::bytecode::{lower, FastOp, Op};
 use crate::dictionary::{symbol_name, Builtins, Spelling, SymbolId};
 use crate::error::{CompileError, RuntimeError, TraceEntry};
 use crate::host::PostOffice;
-use crate::pack::{Control, Ctx, Effect, Extensions};
+use crate::pack::{Control, Ctx, Effect, Extensions, Undo};
 use crate::span::{Location, Source};
 use crate::value::{num_cmp, Compound, Value};
 use std::cmp::Ordering;
@@ -163,6 +163,8 @@ pub(crate) enum Frame {
         label: Option<SymbolId>,
         site: Option<Location>,
         top: bool,
+        /// An `accumulate`: its display repeats X(f) (§7.3).
+        fold: bool,
     },
     Replicate {
         x: Value,
@@ -373,7 +375,7 @@ impl Vm {
             self.m.paused = true;
             return Ok(());
         }
-        self.frames.push(Frame::Code { comp, ip: 0, repeat: 0, label: None, site: None, top: true });
+        self.frames.push(Frame::Code { comp, ip: 0, repeat: 0, label: None, site: None, top: true, fold: false });
         Ok(())
     }
 
@@ -429,10 +431,13 @@ impl Vm {
                 let room = self.frames.len() < self.m.limits.call_depth;
                 let data = &mut self.data;
                 let m = &self.m;
+                // Inline ops cannot change the machine's flags: look at them once. With a flag
+                // set (step mode, pacing, a pending pause) run one word and no superinstruction.
+                let fused = !m.attention;
+                let allowance = if fused { budget.min(until_check as u64) } else { 1 };
+                let mut left = allowance;
                 let act = loop {
                     let Some(&op) = ops.get(i) else { break Act::Done };
-                    // Superinstructions only when no flag asks to look at every word.
-                    let fused = !m.attention;
                     match op {
                         Op::PushInt(n) => data.push(Value::Int(n)),
                         Op::PushDouble(d) => data.push(Value::Double(d)),
@@ -484,12 +489,14 @@ impl Vm {
                         _ => break Act::Generic,
                     }
                     i += 1;
-                    budget -= 1;
-                    until_check -= 1;
-                    if budget == 0 || until_check == 0 || m.attention || data.len() > limit {
+                    left -= 1;
+                    if left == 0 || data.len() > limit {
                         break Act::Next(i);
                     }
                 };
+                let ran = allowance - left;
+                budget -= ran;
+                until_check -= ran as u32;
                 match act {
                     Act::Done => {
                         if let Err(e) = self.frame_done() {
@@ -527,7 +534,8 @@ impl Vm {
                     Act::Call { callee, label, site, tail, next } => {
                         let builtins = &self.builtins;
                         callee.chunk.get_or_init(|| lower(builtins, &callee.elems, None, None));
-                        let frame = Frame::Code { comp: callee, ip: 0, repeat: 0, label, site, top: false };
+                        let frame =
+                            Frame::Code { comp: callee, ip: 0, repeat: 0, label, site, top: false, fold: false };
                         if tail {
                             // §4.4: the frame goes before its last element runs; reuse its slot.
                             self.frames[top] = frame;
@@ -789,14 +797,12 @@ impl Vm {
         match frame {
             Frame::Replicate { x, left, .. } => {
                 *left -= 1;
-                let x = if *left <= 0 {
-                    match self.frames.pop() {
-                        Some(Frame::Replicate { x, .. }) => x,
-                        _ => return Err(RuntimeError::internal("replicate frame")),
-                    }
-                } else {
-                    x.clone()
-                };
+                let x = x.clone();
+                if *left <= 0 {
+                    // Kept while x runs, so an error still finds the frame's location.
+                    self.held = self.frames.pop();
+                    self.cur_frame = usize::MAX;
+                }
                 self.execute(x, None)
             }
             Frame::Map { list, next, f, .. } => {
@@ -879,7 +885,7 @@ impl Vm {
         c.chunk.get_or_init(|| lower(builtins, &c.elems, None, None));
         // Only a tail call (its caller already gone) keeps the site; see `fail`.
         let site = if label.is_some() && self.cur_frame == usize::MAX { self.current_location() } else { None };
-        self.frames.push(Frame::Code { comp: c, ip: 0, repeat: 0, label, site, top: false });
+        self.frames.push(Frame::Code { comp: c, ip: 0, repeat: 0, label, site, top: false, fold: false });
         Ok(())
     }
 
@@ -902,6 +908,24 @@ impl Vm {
 
     /// Executes a value (§4.3): call a compound, step a thread, resolve a symbol, run a word.
     pub(crate) fn execute(&mut self, v: Value, label: Option<SymbolId>) -> Result<(), RuntimeError> {
+        self.execute_undo(v, label, Undo::None)
+    }
+
+    /// Executes `v`; if that fails at once, `undo` (what the asking word popped) goes back on
+    /// the stack, so the stack is as it was before that word (§5.1, §7.5).
+    fn execute_undo(&mut self, v: Value, label: Option<SymbolId>, undo: Undo) -> Result<(), RuntimeError> {
+        let mut inner: Vec<Undo> = Vec::new();
+        let r = self.execute_chain(v, label, &mut inner);
+        if r.is_err() {
+            for u in inner.into_iter().rev() {
+                u.restore(&mut self.data);
+            }
+            undo.restore(&mut self.data);
+        }
+        r
+    }
+
+    fn execute_chain(&mut self, v: Value, label: Option<SymbolId>, inner: &mut Vec<Undo>) -> Result<(), RuntimeError> {
         let mut v = v;
         let mut label = label;
         let mut hops = 0usize;
@@ -909,8 +933,6 @@ impl Vm {
             Value::Symbol(s) => Some(*s),
             _ => None,
         };
-        // A value a word popped and asked to execute: a failing thread step puts it back (§7.5).
-        let mut popped = false;
         loop {
             match v {
                 Value::Compound(c) => return self.call(c, label),
@@ -932,27 +954,20 @@ impl Vm {
                     }
                 }
                 Value::Word(w) => match self.run_native(w)? {
-                    Some(next) => {
+                    Some((next, undo)) => {
                         v = next;
                         label = None;
-                        popped = true;
+                        if !matches!(undo, Undo::None) {
+                            inner.push(undo);
+                        }
                     }
                     None => return Ok(()),
                 },
                 Value::Thread(t) => {
                     let builtins = self.builtins.clone();
-                    return match thread::step(&mut self.m, &builtins, &t, 0) {
-                        Ok(nt) => {
-                            self.data.push(Value::Thread(Rc::new(nt)));
-                            Ok(())
-                        }
-                        Err(e) => {
-                            if popped {
-                                self.data.push(Value::Thread(t));
-                            }
-                            Err(e)
-                        }
-                    };
+                    let nt = thread::step(&mut self.m, &builtins, &t, 0)?;
+                    self.data.push(Value::Thread(Rc::new(nt)));
+                    return Ok(());
                 }
                 other => {
                     self.data.push(other);
@@ -969,26 +984,13 @@ impl Vm {
 
     fn run_word(&mut self, w: &'static Spelling) -> Result<(), RuntimeError> {
         match self.run_native(w)? {
-            Some(Value::Thread(t)) => {
-                let builtins = self.builtins.clone();
-                match thread::step(&mut self.m, &builtins, &t, 0) {
-                    Ok(nt) => {
-                        self.data.push(Value::Thread(Rc::new(nt)));
-                        Ok(())
-                    }
-                    Err(e) => {
-                        self.data.push(Value::Thread(t));
-                        Err(e)
-                    }
-                }
-            }
-            Some(v) => self.execute(v, None),
+            Some((v, undo)) => self.execute_undo(v, None, undo),
             None => Ok(()),
         }
     }
 
     /// Runs a builtin's native and applies the effect it asked for. Returns a value to execute.
-    fn run_native(&mut self, w: &'static Spelling) -> Result<Option<Value>, RuntimeError> {
+    fn run_native(&mut self, w: &'static Spelling) -> Result<Option<(Value, Undo)>, RuntimeError> {
         let Some(def) = self.builtins.words.get(w.word.0 as usize) else {
             return Err(RuntimeError::internal("unknown word id"));
         };
@@ -1009,7 +1011,7 @@ impl Vm {
         let effect = std::mem::take(&mut ctx.effect);
         match effect {
             Effect::None => Ok(None),
-            Effect::Exec(v) => Ok(Some(v)),
+            Effect::Exec(v, undo) => Ok(Some((v, undo))),
             Effect::Control(c) => {
                 self.control(c)?;
                 Ok(None)
@@ -1080,6 +1082,7 @@ impl Vm {
                         label: None,
                         site: None,
                         top: false,
+                        fold: false,
                     })
                 }
             }
@@ -1088,8 +1091,42 @@ impl Vm {
                     self.frames.push(Frame::Replicate { x, left: n, site })
                 }
             }
-            Control::Map { list, f } => self.frames.push(Frame::Map { list, next: 0, f, site }),
-            Control::Filter { list, p } => self.frames.push(Frame::Filter { list, next: 0, p, checking: false, site }),
+            Control::Map { list, f } => {
+                self.data.push(Value::Word(self.builtins.core.open));
+                self.frames.push(Frame::Map { list, next: 0, f, site })
+            }
+            Control::Filter { list, p } => {
+                self.data.push(Value::Word(self.builtins.core.open));
+                self.frames.push(Frame::Filter { list, next: 0, p, checking: false, site })
+            }
+            Control::Accumulate { list, f } => {
+                self.data.extend(list.elems.iter().cloned());
+                let n = list.elems.len() as i64 - 1;
+                if n > 0 {
+                    match f {
+                        Value::Compound(c) if !c.elems.is_empty() => {
+                            let builtins = &self.builtins;
+                            c.chunk.get_or_init(|| lower(builtins, &c.elems, None, None));
+                            self.frames.push(Frame::Code {
+                                comp: c,
+                                ip: 0,
+                                repeat: (n - 1) as u64,
+                                label: None,
+                                site: None,
+                                top: false,
+                                fold: true,
+                            })
+                        }
+                        Value::Compound(_) => {}
+                        x => self.frames.push(Frame::Replicate { x, left: n, site }),
+                    }
+                }
+            }
+            Control::Insert(items) => {
+                // Outside threads the inserted code simply runs next.
+                let c = Rc::new(Compound::new(items));
+                return self.call(c, None);
+            }
             Control::Time { x, t0 } => {
                 self.frames.push(Frame::Time { t0 });
                 return self.execute(x, None);
@@ -1164,7 +1201,7 @@ impl Vm {
                 match (cond, then) {
                     (Some(c), Some(t)) => {
                         if c.truthy() {
-                            self.execute(t, None)
+                            self.execute_undo(t.clone(), None, Undo::Two(c, t))
                         } else {
                             Ok(())
                         }
@@ -1177,7 +1214,10 @@ impl Vm {
                 let t = self.data.pop();
                 let c = self.data.pop();
                 match (c, t, e) {
-                    (Some(c), Some(t), Some(e)) => self.execute(if c.truthy() { t } else { e }, None),
+                    (Some(c), Some(t), Some(e)) => {
+                        let chosen = if c.truthy() { t.clone() } else { e.clone() };
+                        self.execute_undo(chosen, None, Undo::Three(c, t, e))
+                    }
                     _ => Err(RuntimeError::internal("ifte")),
                 }
             }
@@ -1191,14 +1231,18 @@ impl Vm {
         let mut out = vec![];
         for f in self.frames.iter().rev() {
             match f {
-                Frame::Code { comp, ip, repeat, .. } => {
+                Frame::Code { comp, ip, repeat, fold, .. } => {
                     let start = comp
                         .chunk
                         .get()
                         .and_then(|ch| ch.elem_of.get(*ip as usize).copied())
                         .map_or(comp.elems.len(), |e| e as usize);
                     out.extend(comp.elems[start.min(comp.elems.len())..].iter().cloned());
-                    if *repeat > 0 {
+                    if *fold {
+                        for _ in 0..(*repeat).min(1000) {
+                            out.extend(comp.elems.iter().cloned());
+                        }
+                    } else if *repeat > 0 {
                         let x = Value::Compound(comp.clone());
                         out.extend([
                             Value::Word(core.quote),

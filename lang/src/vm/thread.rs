@@ -141,7 +141,7 @@ fn run_word(
     let core = &b.core;
     match effect {
         Effect::None => {}
-        Effect::Exec(v) => return Ok(Some(v)),
+        Effect::Exec(v, _) => return Ok(Some(v)),
         Effect::Control(ctl) => {
             let items = match ctl {
                 Control::While { cond, body, collapsed } => {
@@ -200,6 +200,17 @@ fn run_word(
                     items
                 }
                 Control::Call(comp) => comp.elems.clone(),
+                Control::Accumulate { list, f } => {
+                    let mut items = vec![];
+                    for e in &list.elems {
+                        items.extend([Value::Word(core.quote), e.clone()]);
+                    }
+                    for _ in 1..list.elems.len() {
+                        push_x(&mut items, &f);
+                    }
+                    items
+                }
+                Control::Insert(items) => items,
             };
             insert_front(c, items);
         }

@@ -2,7 +2,7 @@
 
 use super::p;
 use crate::error::{CompileError, RuntimeError};
-use crate::pack::{Control, Ctx, Prim};
+use crate::pack::{Control, Ctx, Prim, Undo};
 use crate::span::Source;
 use crate::value::Value;
 
@@ -46,7 +46,7 @@ pub(crate) const PRIMS: &[Prim] = &[
 
 fn exec(ctx: &mut Ctx) -> Result<(), RuntimeError> {
     let v = ctx.pop()?;
-    ctx.exec(v);
+    ctx.exec_undo(v.clone(), Undo::One(v));
     Ok(())
 }
 

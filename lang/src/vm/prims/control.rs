@@ -3,7 +3,7 @@
 use super::{fast, p, too_large};
 use crate::bytecode::FastOp;
 use crate::error::RuntimeError;
-use crate::pack::{Control, Ctx, Prim};
+use crate::pack::{Control, Ctx, Prim, Undo};
 use crate::value::Value;
 
 pub(crate) const PRIMS: &[Prim] = &[
@@ -52,7 +52,7 @@ fn ift(ctx: &mut Ctx) -> Result<(), RuntimeError> {
     let then = ctx.pop()?;
     let cond = ctx.pop()?;
     if cond.truthy() {
-        ctx.exec(then);
+        ctx.exec_undo(then.clone(), Undo::Two(cond, then));
     }
     Ok(())
 }
@@ -62,7 +62,8 @@ fn ifte(ctx: &mut Ctx) -> Result<(), RuntimeError> {
     let e = ctx.pop()?;
     let t = ctx.pop()?;
     let c = ctx.pop()?;
-    ctx.exec(if c.truthy() { t } else { e });
+    let chosen = if c.truthy() { t.clone() } else { e.clone() };
+    ctx.exec_undo(chosen, Undo::Three(c, t, e));
     Ok(())
 }
 
@@ -78,45 +79,42 @@ fn replicate(ctx: &mut Ctx) -> Result<(), RuntimeError> {
     Ok(())
 }
 
+/// `map`: the VM pushes the `[` marker itself (a thread's inserted form starts with `[`).
 fn map(ctx: &mut Ctx) -> Result<(), RuntimeError> {
     let (list, f) = ctx.take(2, "a list and a value", |a| Some((a[0].as_list()?.clone(), a[1].clone())))?;
-    let open = ctx.core().open;
-    ctx.push(Value::Word(open));
     ctx.control(Control::Map { list, f });
     Ok(())
 }
 
 fn filter(ctx: &mut Ctx) -> Result<(), RuntimeError> {
     let (list, p) = ctx.take(2, "a list and a value", |a| Some((a[0].as_list()?.clone(), a[1].clone())))?;
-    let open = ctx.core().open;
-    ctx.push(Value::Word(open));
     ctx.control(Control::Filter { list, p });
     Ok(())
 }
 
-/// Pushes the elements and asks for `f` to run n-1 times.
-fn spread(ctx: &mut Ctx, n_args: usize, list: &[Value], f: Value) -> Result<(), RuntimeError> {
-    if ctx.depth() - n_args + list.len() > ctx.m.limits.data_stack {
+/// Checks that the elements fit on the stack, then asks for them and `f` n-1 times.
+fn spread(
+    ctx: &mut Ctx,
+    n_args: usize,
+    list: std::rc::Rc<crate::value::Compound>,
+    f: Value,
+) -> Result<(), RuntimeError> {
+    if ctx.depth() - n_args + list.elems.len() > ctx.m.limits.data_stack {
         return Err(too_large(ctx));
     }
-    let elems = list.to_vec();
     ctx.drop_args(n_args);
-    let n = elems.len() as i64;
-    ctx.stack.extend(elems);
-    if n > 1 {
-        ctx.control(Control::Replicate { x: f, n: n - 1 });
-    }
+    ctx.control(Control::Accumulate { list, f });
     Ok(())
 }
 
 fn accumulate(ctx: &mut Ctx) -> Result<(), RuntimeError> {
     let (list, f) = ctx.check(2, "a list and a value", |a| Some((a[0].as_list()?.clone(), a[1].clone())))?;
-    spread(ctx, 2, &list.elems, f)
+    spread(ctx, 2, list, f)
 }
 
 fn fold(ctx: &mut Ctx, plus: bool) -> Result<(), RuntimeError> {
     let list = ctx.check(1, "a list", |a| a[0].as_list().cloned())?;
     let core = ctx.core();
     let f = Value::Word(if plus { core.plus } else { core.times });
-    spread(ctx, 1, &list.elems, f)
+    spread(ctx, 1, list, f)
 }

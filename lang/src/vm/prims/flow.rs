@@ -3,7 +3,7 @@
 use super::p;
 use crate::dictionary::symbol_name;
 use crate::error::RuntimeError;
-use crate::pack::{Ctx, Effect, Prim};
+use crate::pack::{Control, Ctx, Effect, Prim};
 use crate::value::Value;
 
 pub(crate) const PRIMS: &[Prim] = &[
@@ -47,14 +47,7 @@ pub(crate) const PRIMS: &[Prim] = &[
     p("assert", &[], "( x -- )", "an error unless x is true", |c| assert(c, true)),
     p("assertNo", &[], "( x -- )", "an error unless x is false", |c| assert(c, false)),
     p("waitForSeconds", &[], "( n -- )", "a cooperative wait of n seconds (n <= 0 finishes at once)", |c| {
-        let n = c.pop_number()?;
-        let t = c.now() + n;
-        c.push_double(t);
-        let w = c.builtins.lookup("waitUntil");
-        if let Some(w) = w {
-            c.exec(Value::Word(w));
-        }
-        Ok(())
+        wait_for(c, "waitUntil")
     }),
     p(
         "waitUntil",
@@ -64,13 +57,7 @@ pub(crate) const PRIMS: &[Prim] = &[
         wait_until,
     ),
     p("spinForSeconds", &[], "( n -- )", "a busy wait of n seconds (interrupts still stop it)", |c| {
-        let n = c.pop_number()?;
-        let t = c.now() + n;
-        c.push_double(t);
-        if let Some(w) = c.builtins.lookup("spinUntil") {
-            c.exec(Value::Word(w));
-        }
-        Ok(())
+        wait_for(c, "spinUntil")
     }),
     p("spinUntil", &[], "( t -- )", "a busy wait until the clock reaches t", spin_until),
     p("now", &[], "( -- d )", "the machine's clock in seconds (Unix time by default)", |c| {
@@ -96,6 +83,20 @@ pub(crate) const PRIMS: &[Prim] = &[
     }),
     p("sendProgram", &[], "( s name -- )", "queues the program text s for the machine name", send_program),
 ];
+
+/// `n waitForSeconds` is `t waitUntil` with t = now + n, computed once (§4.7, §7.3).
+fn wait_for(ctx: &mut Ctx, until: &str) -> Result<(), RuntimeError> {
+    let n = ctx.pop_number()?;
+    let t = ctx.now() + n;
+    let Some(w) = ctx.builtins.lookup(until) else { return Err(RuntimeError::internal("wait word missing")) };
+    if ctx.in_thread() {
+        ctx.control(Control::Insert(vec![Value::Double(t), Value::Word(w)]));
+    } else {
+        ctx.push_double(t);
+        ctx.exec(Value::Word(w));
+    }
+    Ok(())
+}
 
 fn assert(ctx: &mut Ctx, want: bool) -> Result<(), RuntimeError> {
     if ctx.args(1)?[0].truthy() != want {

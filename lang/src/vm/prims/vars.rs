@@ -43,7 +43,9 @@ fn valid_name(ctx: &Ctx, v: &Value) -> Result<SymbolId, RuntimeError> {
     let Some(name) = name_of(v) else {
         return Err(ctx.type_error("a value and a name", 2));
     };
-    if !is_identifier(name) || !matches!(parse_number(name), Ok(None)) {
+    // Ein's punctuation spellings always lex as punctuation, so such a variable could never run.
+    let punctuation = matches!(name, "oP" | "cP" | "oB" | "cB" | "sB");
+    if !is_identifier(name) || punctuation || !matches!(parse_number(name), Ok(None)) {
         return Err(RuntimeError::new(format!("invalid variable name {}", v.short_repr())));
     }
     if ctx.builtins.lookup(name).is_some() {
