@@ -179,8 +179,7 @@ pub fn check(want: &str, got: &Outcome) -> Result<(), String> {
             }
         }
     }
-    let runtime_error = want_err.as_deref().is_some_and(|w| w.starts_with("error:"));
-    if got.paused != (want_paused || runtime_error && want_paused) {
+    if got.paused != want_paused {
         problems.push(format!("paused: want {want_paused}, got {}", got.paused));
     }
     if got.stack != want_stack {

@@ -89,7 +89,7 @@ fn exec(
     loop {
         match v {
             Value::Compound(k) => {
-                insert_front(c, k.elems.iter().cloned().collect());
+                insert_front(c, k.elems.to_vec());
                 return Ok(());
             }
             Value::Thread(child) => {
