@@ -179,12 +179,14 @@ impl std::ops::DerefMut for RuntimeError {
 impl std::error::Error for CompileError {}
 impl std::error::Error for RuntimeError {}
 
-/// ` --> NAME:L:C`, the excerpt line and the carets under every character of the token.
+/// ` --> NAME:L:C`, the excerpt line and the carets under every character of the token. A long
+/// line is cut to a window around the token.
 fn render_location(out: &mut String, loc: Option<&Location>) {
+    const WIDTH: usize = 100;
     let Some(loc) = loc else { return };
     let (line, col) = loc.source.line_col(loc.span.start);
     out.push_str(&format!(" --> {}:{}:{}\n", loc.source.name, line, col));
-    let text = loc.source.line_text(line);
+    let text: Vec<char> = loc.source.line_text(line).chars().collect();
     let num = line.to_string();
     let pad = " ".repeat(num.len());
     let token_chars = loc
@@ -192,21 +194,17 @@ fn render_location(out: &mut String, loc: Option<&Location>) {
         .text
         .get(loc.span.start as usize..loc.span.end as usize)
         .map_or(1, |t| t.split('\n').next().unwrap_or("").chars().count().max(1));
-    let avail = text.chars().count().saturating_sub(col - 1).max(1);
+    let start = col - 1;
+    let width = token_chars.min(text.len().saturating_sub(start).max(1)).min(WIDTH);
+    let (from, prefix) =
+        if start + width > WIDTH && text.len() > WIDTH { (start.saturating_sub(20), "…") } else { (0, "") };
+    let to = (from + WIDTH).min(text.len());
+    let suffix = if to < text.len() { "…" } else { "" };
+    let shown: String = text[from.min(to)..to].iter().collect();
+    let caret_at = start - from + prefix.chars().count();
     out.push_str(&format!(
-        "{pad} |\n{num} | {text}\n{pad} | {}{}\n",
-        " ".repeat(col - 1),
-        "^".repeat(token_chars.min(avail))
+        "{pad} |\n{num} | {prefix}{shown}{suffix}\n{pad} | {}{}\n",
+        " ".repeat(caret_at),
+        "^".repeat(width)
     ));
 }
-
-impl fmt::Display for Error {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Error::Compile(e) => write!(f, "syntax error: {e}"),
-            Error::Runtime(e) => write!(f, "error: {e}"),
-        }
-    }
-}
-
-impl std::error::Error for Error {}

@@ -32,7 +32,17 @@ pub(crate) fn step(m: &mut Machine, b: &Builtins, t: &Rc<Thread>, depth: u32) ->
         return Ok(Thread { data: d, code: c });
     };
     match run_item(m, b, x, &mut d, &mut c, depth) {
-        Ok(()) => Ok(Thread { data: d, code: c }),
+        Ok(()) => {
+            let nt = Thread { data: d, code: c };
+            // A step can wrap a value one level deeper (`' t deref`): keep the nesting limit.
+            if nt.depth() > m.limits.nesting {
+                let mut e =
+                    RuntimeError::new(format!("thread is nested too deeply (more than {} levels)", m.limits.nesting));
+                e.thread = Some(Value::Thread(t.clone()).short_repr());
+                return Err(e);
+            }
+            Ok(nt)
+        }
         Err(mut e) => {
             if e.thread.is_none() {
                 e.thread = Some(Value::Thread(t.clone()).short_repr());
