@@ -182,7 +182,7 @@ impl std::error::Error for RuntimeError {}
 /// ` --> NAME:L:C`, the excerpt line and the carets under every character of the token. A long
 /// line is cut to a window around the token.
 fn render_location(out: &mut String, loc: Option<&Location>) {
-    const WIDTH: usize = 100;
+    const WIDTH: usize = 120;
     let Some(loc) = loc else { return };
     let (line, col) = loc.source.line_col(loc.span.start);
     out.push_str(&format!(" --> {}:{}:{}\n", loc.source.name, line, col));
@@ -197,7 +197,7 @@ fn render_location(out: &mut String, loc: Option<&Location>) {
     let start = col - 1;
     let width = token_chars.min(text.len().saturating_sub(start).max(1)).min(WIDTH);
     let (from, prefix) =
-        if start + width > WIDTH && text.len() > WIDTH { (start.saturating_sub(20), "…") } else { (0, "") };
+        if start + width > WIDTH && text.len() > WIDTH { (start.saturating_sub(70), "…") } else { (0, "") };
     let to = (from + WIDTH).min(text.len());
     let suffix = if to < text.len() { "…" } else { "" };
     let shown: String = text[from.min(to)..to].iter().collect();
@@ -208,3 +208,13 @@ fn render_location(out: &mut String, loc: Option<&Location>) {
         "^".repeat(width)
     ));
 }
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::Compile(e) => write!(f, "syntax error: {e}"),
+            Error::Runtime(e) => write!(f, "error: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
