@@ -532,6 +532,20 @@ impl Vm {
                         continue;
                     }
                     Act::Call { callee, label, site, tail, next } => {
+                        if callee.elems.is_empty() {
+                            // Calling `( )` does nothing; in tail position the caller just returns.
+                            if tail {
+                                self.frames.pop();
+                            } else {
+                                self.frames[top].set_ip(next as u32);
+                            }
+                            budget -= 1;
+                            until_check = until_check.saturating_sub(1);
+                            if budget == 0 {
+                                break Tick::Budget;
+                            }
+                            continue;
+                        }
                         let builtins = &self.builtins;
                         callee.chunk.get_or_init(|| lower(builtins, &callee.elems, None, None));
                         let frame =
@@ -1456,3 +1470,4 @@ impl Write for CaptureOutput {
         Ok(())
     }
 }
+
