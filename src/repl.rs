@@ -136,8 +136,10 @@ fn stack_line(vm: &Vm) -> String {
 
 /// The `:stacks` report: both stacks in full.
 fn stacks_report(vm: &Vm) -> String {
-    let data: Vec<String> = vm.data_stack().iter().map(Value::repr).collect();
-    let call: Vec<String> = vm.call_stack_display().iter().map(Value::repr).collect();
+    // Whole reprs, but never a runaway buffer for a huge value.
+    let show = |v: &Value| v.repr_within(1 << 20).unwrap_or_else(|| format!("{} (too large)", v.short_repr()));
+    let data: Vec<String> = vm.data_stack().iter().map(show).collect();
+    let call: Vec<String> = vm.call_stack_display().iter().map(show).collect();
     format!("data: {}\ncall: {}", data.join(" "), call.join(" "))
 }
 

@@ -37,8 +37,10 @@ fn install_interrupt(flag: Arc<AtomicBool>) {
 
 fn print_stack(vm: &Vm) {
     let mut out = std::io::stdout().lock();
+    let limit = vm.limits().string_len;
     for v in vm.data_stack() {
-        let _ = writeln!(out, "{}", v.repr());
+        let r = v.repr_within(limit).unwrap_or_else(|| format!("{} (too large to print whole)", v.short_repr()));
+        let _ = writeln!(out, "{r}");
     }
     let _ = out.flush();
 }

@@ -158,9 +158,24 @@ impl Value {
         s
     }
 
+    /// The repr, or `None` once it would pass `limit` bytes (it stops there: no huge buffers).
+    pub fn repr_within(&self, limit: usize) -> Option<String> {
+        let mut s = String::new();
+        self.write_repr_capped(&mut s, limit).then_some(s)
+    }
+
+    /// The text of `print`, or `None` once it would pass `limit` bytes.
+    pub fn to_text_within(&self, limit: usize) -> Option<String> {
+        match self {
+            Value::Str(s) => (s.len() <= limit).then(|| s.to_string()),
+            v => v.repr_within(limit),
+        }
+    }
+
     /// The repr cut to 60 characters with `…`, as used in error messages (§5.2).
     pub fn short_repr(&self) -> String {
-        let r = self.repr();
+        let mut r = String::new();
+        self.write_repr_capped(&mut r, 64 * 4);
         if r.chars().count() > 60 {
             let mut cut: String = r.chars().take(59).collect();
             cut.push('…');
@@ -179,19 +194,29 @@ impl Value {
     }
 
     pub fn write_repr(&self, out: &mut String) {
+        self.write_repr_capped(out, usize::MAX);
+    }
+
+    /// Appends the repr; stops and returns `false` as soon as `out` is longer than `limit`.
+    pub fn write_repr_capped(&self, out: &mut String, limit: usize) -> bool {
+        if out.len() > limit {
+            return false;
+        }
         match self {
             Value::Int(i) => {
                 let _ = write!(out, "{i}");
             }
             Value::Double(d) => out.push_str(&format_double(*d)),
-            Value::Str(s) => write_string_repr(s, out),
+            Value::Str(s) => write_string_repr_capped(s, out, limit),
             Value::Symbol(s) => out.push_str(symbol_name(*s)),
             Value::Word(w) => out.push_str(w.name),
             Value::Compound(c) => {
                 out.push('(');
                 for e in &c.elems {
                     out.push(' ');
-                    e.write_repr(out);
+                    if !e.write_repr_capped(out, limit) {
+                        return false;
+                    }
                 }
                 out.push_str(" )");
                 if let Some(h) = &c.help {
@@ -213,12 +238,16 @@ impl Value {
                 out.push('{');
                 for e in &t.data {
                     out.push(' ');
-                    e.write_repr(out);
+                    if !e.write_repr_capped(out, limit) {
+                        return false;
+                    }
                 }
                 out.push_str(" |B");
                 for e in &t.code {
                     out.push(' ');
-                    e.write_repr(out);
+                    if !e.write_repr_capped(out, limit) {
+                        return false;
+                    }
                 }
                 out.push_str(" }");
             }
@@ -228,6 +257,7 @@ impl Value {
                 out.push('>');
             }
         }
+        out.len() <= limit
     }
 
     /// Equality `=` (§3.4): symmetric, exact, never an error.
@@ -319,8 +349,16 @@ pub fn format_double(d: f64) -> String {
 }
 
 fn write_string_repr(s: &str, out: &mut String) {
+    write_string_repr_capped(s, out, usize::MAX);
+}
+
+/// Writes a string literal, stopping early once `out` passes `limit` bytes.
+fn write_string_repr_capped(s: &str, out: &mut String, limit: usize) {
     out.push('"');
-    for c in s.chars() {
+    for (i, c) in s.chars().enumerate() {
+        if i % 4096 == 0 && out.len() > limit {
+            return;
+        }
         match c {
             '"' => out.push_str("\\\""),
             '\\' => out.push_str("\\\\"),

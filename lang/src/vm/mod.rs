@@ -1046,8 +1046,10 @@ impl Vm {
                 Ok(None)
             }
             Effect::PrintStacks => {
-                let data: Vec<String> = self.data.iter().map(Value::repr).collect();
-                let call: Vec<String> = self.call_stack_display().iter().map(Value::repr).collect();
+                let limit = self.m.limits.string_len;
+                let show = |v: &Value| v.repr_within(limit).unwrap_or_else(|| v.short_repr());
+                let data: Vec<String> = self.data.iter().map(show).collect();
+                let call: Vec<String> = self.call_stack_display().iter().map(show).collect();
                 let mut d = "data:".to_string();
                 for r in data {
                     d.push(' ');
@@ -1470,4 +1472,3 @@ impl Write for CaptureOutput {
         Ok(())
     }
 }
-

@@ -241,12 +241,12 @@ fn run_word(
             let mut line = "data:".to_string();
             for v in d.iter() {
                 line.push(' ');
-                line.push_str(&v.repr());
+                line.push_str(&v.repr_within(m.limits.string_len).unwrap_or_else(|| v.short_repr()));
             }
             line.push_str("\ncall:");
             for v in c.iter() {
                 line.push(' ');
-                line.push_str(&v.repr());
+                line.push_str(&v.repr_within(m.limits.string_len).unwrap_or_else(|| v.short_repr()));
             }
             let _ = writeln!(m.out, "{line}");
         }

@@ -61,10 +61,9 @@ fn add_values(ctx: &Ctx, a: &Value, b: &Value) -> Result<Value, RuntimeError> {
     match (a, b) {
         (Value::Int(x), Value::Int(y)) => x.checked_add(*y).map(Value::Int).ok_or_else(|| overflow(ctx)),
         (Value::Str(_), _) | (_, Value::Str(_)) => {
-            let (sa, sb) = (a.to_text(), b.to_text());
-            if sa.len() + sb.len() > ctx.m.limits.string_len {
-                return Err(too_large(ctx));
-            }
+            let limit = ctx.m.limits.string_len;
+            let sa = a.to_text_within(limit).ok_or_else(|| too_large(ctx))?;
+            let sb = b.to_text_within(limit - sa.len()).ok_or_else(|| too_large(ctx))?;
             Ok(Value::Str(Rc::new(sa + &sb)))
         }
         _ => match (a.as_f64(), b.as_f64()) {

@@ -1,6 +1,6 @@
 //! Code and quoting (§6.4): `'`, `exec`, `slip`, `eval`, `repr`, `print`, `noop`, `time`.
 
-use super::p;
+use super::{p, too_large};
 use crate::error::{CompileError, RuntimeError};
 use crate::pack::{Control, Ctx, Prim, Undo};
 use crate::span::Source;
@@ -26,13 +26,17 @@ pub(crate) const PRIMS: &[Prim] = &[
         eval,
     ),
     p("repr", &[], "( x -- s )", "the canonical text of x", |c| {
-        let v = c.pop()?;
-        c.push(Value::str(v.repr()));
+        let limit = c.m.limits.string_len;
+        let r = c.check(1, "a value", |a| Some(a[0].repr_within(limit)))?.ok_or_else(|| too_large(c))?;
+        c.drop_args(1);
+        c.push(Value::str(r));
         Ok(())
     }),
     p("print", &[], "( x -- )", "writes the text of x and a newline", |c| {
-        let v = c.pop()?;
-        let _ = writeln!(c.output(), "{}", v.to_text());
+        let limit = c.m.limits.string_len;
+        let t = c.check(1, "a value", |a| Some(a[0].to_text_within(limit)))?.ok_or_else(|| too_large(c))?;
+        c.drop_args(1);
+        let _ = writeln!(c.output(), "{t}");
         Ok(())
     }),
     p("noop", &[], "( -- )", "does nothing", |_| Ok(())),

@@ -133,7 +133,9 @@ fn write(ctx: &mut Ctx, newline: bool) -> Result<(), RuntimeError> {
     let mut st = f.state.borrow_mut();
     match &mut *st {
         FileState::Writer(w) => {
-            let mut text = x.to_text();
+            let Some(mut text) = x.to_text_within(ctx.m.limits.string_len) else {
+                return Err(super::too_large(ctx));
+            };
             if newline {
                 text.push('\n');
             }
