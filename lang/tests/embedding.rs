@@ -206,13 +206,13 @@ fn huge_texts_are_refused_before_they_are_built() {
     vm.set_output(Box::new(std::io::sink()));
     let setup = "\"x\" ( dup + ) 16 replicateWord \"s\" store [ ( s ) 100 replicateWord ] \"L\" store";
     vm.run("<t>", setup).expect("setup");
-    for (prog, word) in [("L \"\" swap +", "+"), ("L repr", "repr"), ("L print", "print")] {
+    for (prog, word) in [("' L deref \"\" swap +", "+"), ("' L deref repr", "repr"), ("' L deref print", "print")] {
         let e = vm.run("<t>", prog).err().map(|e| e.render()).unwrap_or_default();
         assert!(e.starts_with(&format!("error: `{word}` result is too large")), "{prog}: {e}");
         vm.clear_stacks();
     }
     // A type error names a huge value by a short prefix of its repr.
-    let e = vm.run("<t>", "L 1 -").err().map(|e| e.render()).unwrap_or_default();
+    let e = vm.run("<t>", "' L deref 1 -").err().map(|e| e.render()).unwrap_or_default();
     let first = e.lines().next().unwrap_or("");
     assert!(first.len() < 200, "{first}");
     assert!(first.contains('…'), "{first}");
