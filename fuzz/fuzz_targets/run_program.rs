@@ -8,8 +8,10 @@
 
 #![no_main]
 
-use back_lang::{core_builtins, Builtins, Limits, ManualClock, Tick, Vm};
+use back_lang::{core_builtins, Builtins, Limits, ManualClock, Tick, Value, Vm};
 use libfuzzer_sys::fuzz_target;
+use std::collections::HashSet;
+use std::rc::Rc;
 use std::sync::{Arc, OnceLock};
 
 /// Words per tick.
@@ -29,6 +31,56 @@ fn builtins() -> Arc<Builtins> {
 fn allowed(data: &[u8]) -> bool {
     let has = |needle: &[u8]| data.windows(needle.len()).any(|w| w == needle);
     !has(b"file") && !has(b"import")
+}
+
+/// §5.4 says no value may go past a limit: checks a value and everything inside it (each shared
+/// compound or thread once), panicking on a String, compound or nesting that is too large.
+fn check_limits(v: &Value, limits: &Limits, seen: &mut HashSet<usize>) {
+    match v {
+        Value::Str(s) => {
+            assert!(
+                s.len() <= limits.string_len,
+                "a String of {} bytes is past the limit of {}",
+                s.len(),
+                limits.string_len
+            )
+        }
+        Value::Compound(c) => {
+            if !seen.insert(Rc::as_ptr(c) as usize) {
+                return;
+            }
+            assert!(
+                c.elems.len() <= limits.compound_len,
+                "a compound of {} elements is past the limit of {}",
+                c.elems.len(),
+                limits.compound_len
+            );
+            assert!(
+                v.nesting() <= limits.nesting,
+                "a compound nested {} deep is past the limit of {}",
+                v.nesting(),
+                limits.nesting
+            );
+            for e in &c.elems {
+                check_limits(e, limits, seen);
+            }
+        }
+        Value::Thread(t) => {
+            if !seen.insert(Rc::as_ptr(t) as usize) {
+                return;
+            }
+            assert!(
+                v.nesting() <= limits.nesting,
+                "a thread nested {} deep is past the limit of {}",
+                v.nesting(),
+                limits.nesting
+            );
+            for e in t.data.iter().chain(t.code.iter()) {
+                check_limits(e, limits, seen);
+            }
+        }
+        _ => {}
+    }
 }
 
 fn run(data: &[u8]) {
@@ -63,12 +115,21 @@ fn run(data: &[u8]) {
             }
         }
     }
-    // Printing what is left must not panic either.
+    // What is left keeps to the limits, and printing it must not panic either (`short_repr`,
+    // as error messages do: a full `repr` of a value near the limits can be gigabytes).
+    let limits = vm.limits();
+    let mut seen = HashSet::new();
     for v in vm.data_stack() {
-        let _ = v.repr();
+        check_limits(v, &limits, &mut seen);
+        let _ = v.short_repr();
+    }
+    for name in vm.variable_names() {
+        if let Some(v) = vm.variable(name) {
+            check_limits(v, &limits, &mut seen);
+        }
     }
     for v in vm.call_stack_display() {
-        let _ = v.repr();
+        let _ = v.short_repr();
     }
 }
 

@@ -106,12 +106,13 @@ fn run(builtins: &Arc<Builtins>, data: &[u8]) {
             }
         }
     }
-    // What is left keeps to the limits, and printing it must not panic either.
+    // What is left keeps to the limits, and printing it must not panic either (`short_repr`,
+    // as error messages do: a full `repr` of a value near the limits can be gigabytes).
     let limits = vm.limits();
     let mut seen = HashSet::new();
     for v in vm.data_stack() {
         check_limits(v, &limits, &mut seen);
-        let _ = v.repr();
+        let _ = v.short_repr();
     }
     for name in vm.variable_names() {
         if let Some(v) = vm.variable(name) {
@@ -119,7 +120,7 @@ fn run(builtins: &Arc<Builtins>, data: &[u8]) {
         }
     }
     for v in vm.call_stack_display() {
-        let _ = v.repr();
+        let _ = v.short_repr();
     }
 }
 
@@ -165,10 +166,12 @@ fn fuzz_regressions_do_not_panic() {
             .expect("run the test binary");
         if !out.status.success() {
             let err = String::from_utf8_lossy(&out.stderr);
-            let why = err
-                .lines()
-                .find(|l| l.contains("panicked at") || l.contains("overflow"))
-                .unwrap_or("(no panic message)");
+            // The panic line and the message after it, or the stack-overflow line.
+            let lines: Vec<&str> = err.lines().collect();
+            let why = match lines.iter().position(|l| l.contains("panicked at") || l.contains("overflow")) {
+                Some(i) => lines[i..lines.len().min(i + 2)].join(" / "),
+                None => "(no panic message)".to_string(),
+            };
             failed.push(format!("{} ({}): {why}", path.display(), out.status));
         }
     }
