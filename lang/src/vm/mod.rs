@@ -221,6 +221,29 @@ impl Frame {
             *ip = next;
         }
     }
+
+    /// For a `while` frame: the chunks of its condition and body, and whether it never yields.
+    fn while_parts(&self) -> Option<(&crate::bytecode::Chunk, &crate::bytecode::Chunk, bool)> {
+        match self {
+            Frame::While { cond, body, collapsed, .. } => Some((cond.chunk.get()?, body.chunk.get()?, *collapsed)),
+            _ => None,
+        }
+    }
+
+    fn set_in_body(&mut self, now: bool) {
+        if let Frame::While { in_body, .. } = self {
+            *in_body = now;
+        }
+    }
+
+    /// Writes back what the fast path of `tick` kept in locals: a while's phase, a repeat count.
+    fn set_loop_state(&mut self, in_body_now: bool, repeat_now: u64) {
+        match self {
+            Frame::While { in_body, .. } => *in_body = in_body_now,
+            Frame::Code { repeat, .. } => *repeat = repeat_now,
+            _ => {}
+        }
+    }
 }
 
 /// A Back machine.
@@ -424,9 +447,19 @@ impl Vm {
                     self.frames.pop();
                     break Tick::Error(self.fail(RuntimeError::internal("frame without bytecode")));
                 };
-                let ops = &chunk.ops[..];
-                let n_ops = ops.len();
+                let mut chunk = chunk;
+                let mut ops = &chunk.ops[..];
+                let mut n_ops = ops.len();
                 let mut i = ip as usize;
+                // A `while` loop turns inside this loop: its condition and body alternate here.
+                let looping = self.frames[top].while_parts();
+                let mut in_body = matches!(self.frames[top], Frame::While { in_body: true, .. });
+                // A `replicateWord` body restarts here too; `tail` holds once no run follows.
+                let mut repeat_left = match self.frames[top] {
+                    Frame::Code { repeat, .. } => repeat,
+                    _ => 0,
+                };
+                let mut tail_ok = can_tail;
                 let limit = self.m.limits.data_stack;
                 let room = self.frames.len() < self.m.limits.call_depth;
                 let data = &mut self.data;
@@ -434,10 +467,45 @@ impl Vm {
                 // Inline ops cannot change the machine's flags: look at them once. With a flag
                 // set (step mode, pacing, a pending pause) run one word and no superinstruction.
                 let fused = !m.attention;
-                let allowance = if fused { budget.min(until_check as u64) } else { 1 };
+                // Each inline op pushes at most one value, so bounding the run by the room left on
+                // the data stack keeps the stack limit without a check per op.
+                let room_left = (limit + 1).saturating_sub(data.len()).max(1) as u64;
+                let allowance = if fused { budget.min(until_check as u64).min(room_left) } else { 1 };
                 let mut left = allowance;
                 let act = loop {
-                    let Some(&op) = ops.get(i) else { break Act::Done };
+                    let Some(&op) = ops.get(i) else {
+                        let Some((cond_chunk, body_chunk, collapsed)) = looping else {
+                            if repeat_left > 0 {
+                                repeat_left -= 1;
+                                tail_ok = repeat_left == 0;
+                                i = 0;
+                                continue;
+                            }
+                            break Act::Done;
+                        };
+                        if in_body {
+                            (chunk, in_body, i) = (cond_chunk, false, 0);
+                            (ops, n_ops) = (&chunk.ops[..], chunk.ops.len());
+                            if !collapsed {
+                                break Act::Yield;
+                            }
+                        } else {
+                            match data.last().map(Value::truthy) {
+                                Some(true) => {
+                                    data.pop();
+                                    (chunk, in_body, i) = (body_chunk, true, 0);
+                                    (ops, n_ops) = (&chunk.ops[..], chunk.ops.len());
+                                }
+                                Some(false) => {
+                                    data.pop();
+                                    break Act::LoopEnd;
+                                }
+                                // No flag: `frame_done` reports it.
+                                None => break Act::Generic,
+                            }
+                        }
+                        continue;
+                    };
                     match op {
                         Op::PushInt(n) => data.push(Value::Int(n)),
                         Op::PushDouble(d) => data.push(Value::Double(d)),
@@ -458,7 +526,7 @@ impl Vm {
                                 break Act::Generic;
                             };
                             i += 3;
-                            let tail = i >= ops.len() && can_tail;
+                            let tail = i >= ops.len() && tail_ok;
                             break Act::Call { callee: c.clone(), label: None, site: None, tail, next: i };
                         }
                         Op::IftConst(t) if fused && room && !data.is_empty() => {
@@ -466,7 +534,7 @@ impl Vm {
                             i += 2;
                             if cond {
                                 let Some(Value::Compound(c)) = chunk.consts.get(t as usize) else { break Act::Generic };
-                                let tail = i >= ops.len() && can_tail;
+                                let tail = i >= ops.len() && tail_ok;
                                 break Act::Call { callee: c.clone(), label: None, site: None, tail, next: i };
                             }
                             i -= 1;
@@ -475,7 +543,7 @@ impl Vm {
                         Op::Symbol(s) if room => match m.var(s) {
                             Some(Value::Compound(c)) if !c.elems.is_empty() && c.chunk.get().is_some() => {
                                 i += 1;
-                                let tail = i >= ops.len() && can_tail;
+                                let tail = i >= ops.len() && tail_ok;
                                 // A tail call removes the caller, so it keeps the call site itself;
                                 // otherwise the trace finds it in the caller frame below.
                                 let site = match (&chunk.source, chunk.span(i - 1)) {
@@ -490,7 +558,7 @@ impl Vm {
                     }
                     i += 1;
                     left -= 1;
-                    if left == 0 || data.len() > limit {
+                    if left == 0 {
                         break Act::Next(i);
                     }
                 };
@@ -498,6 +566,11 @@ impl Vm {
                 budget -= ran;
                 until_check -= ran as u32;
                 match act {
+                    Act::Done if tail_ok => {
+                        // A plain code frame returns (the common case, without `frame_done`).
+                        self.frames.pop();
+                        continue;
+                    }
                     Act::Done => {
                         if let Err(e) = self.frame_done() {
                             break Tick::Error(self.fail(e));
@@ -509,8 +582,22 @@ impl Vm {
                         }
                         continue;
                     }
+                    Act::LoopEnd => {
+                        self.frames.pop();
+                        continue;
+                    }
+                    Act::Yield => {
+                        self.frames[top].set_ip(0);
+                        self.frames[top].set_in_body(false);
+                        self.m.end_tick(None);
+                        if let Some(t) = self.after_word() {
+                            break t;
+                        }
+                        continue;
+                    }
                     Act::Next(next) => {
                         self.frames[top].set_ip(next as u32);
+                        self.frames[top].set_loop_state(in_body, repeat_left);
                         // Finish a body that just ended before anything can pause here, so that
                         // an interrupt never falls between a loop's condition and its test.
                         if next >= n_ops {
@@ -538,6 +625,7 @@ impl Vm {
                                 self.frames.pop();
                             } else {
                                 self.frames[top].set_ip(next as u32);
+                                self.frames[top].set_loop_state(in_body, repeat_left);
                             }
                             budget -= 1;
                             until_check = until_check.saturating_sub(1);
@@ -555,6 +643,7 @@ impl Vm {
                             self.frames[top] = frame;
                         } else {
                             self.frames[top].set_ip(next as u32);
+                            self.frames[top].set_loop_state(in_body, repeat_left);
                             self.frames.push(frame);
                         }
                         budget -= 1;
@@ -569,7 +658,10 @@ impl Vm {
                         }
                         continue;
                     }
-                    Act::Generic => self.frames[top].set_ip(i as u32),
+                    Act::Generic => {
+                        self.frames[top].set_ip(i as u32);
+                        self.frames[top].set_loop_state(in_body, repeat_left);
+                    }
                 }
             }
             until_check = until_check.saturating_sub(1);
@@ -1343,6 +1435,10 @@ impl Vm {
 enum Act {
     /// Ran out of ops: the frame returns or restarts.
     Done,
+    /// A `while` condition left a false flag: the loop is over.
+    LoopEnd,
+    /// A `while` body ended: the loop yields before its condition runs again.
+    Yield,
     /// Stopped after an op to look at the budget, the interrupt counter or a flag; `ip` to resume.
     Next(usize),
     /// The op at `ip` needs the general path.
