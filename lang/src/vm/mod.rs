@@ -687,6 +687,8 @@ impl Vm {
 
     /// The data-stack limit of §5.4 was passed: an error, with the stack cut back to the limit.
     fn data_overflow(&mut self) -> RuntimeError {
+        // Found after inline ops: locate it at the nearest frame, not at a stale op.
+        self.cur_frame = usize::MAX - 1;
         let limit = self.m.limits.data_stack;
         self.data.truncate(limit);
         self.fail(RuntimeError::new(format!("data stack overflow (more than {limit} values)")))
