@@ -154,3 +154,15 @@ fn import_finds_files_next_to_the_importing_file_and_on_back_path() {
         .expect("runs");
     assert_eq!(text(&o.stdout), "6\nfar\n", "{}", text(&o.stderr));
 }
+
+#[test]
+fn the_rendering_example_of_spec_5_3() {
+    let d = scratch("render");
+    std::fs::write(d.join("prog.back"), "( 1 \"a\" - ) \"f\" store\n5 f\n").expect("prog");
+    let o = Command::new(env!("CARGO_BIN_EXE_back")).arg("prog.back").current_dir(&d).output().expect("runs");
+    assert_eq!(
+        text(&o.stderr),
+        "error: `-` expected two numbers, found 1 and \"a\"\n --> prog.back:1:9\n  |\n1 | ( 1 \"a\" - ) \"f\" store\n  |         ^\n  = in `f`, called at prog.back:2:3\n"
+    );
+    assert_eq!(o.status.code(), Some(1));
+}

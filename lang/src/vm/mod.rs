@@ -527,7 +527,7 @@ impl Vm {
                             };
                             i += 3;
                             let tail = i >= ops.len() && tail_ok;
-                            break Act::Call { callee: c.clone(), label: None, site: None, tail, next: i };
+                            break Act::Call { callee: c.clone(), label: None, tail, next: i };
                         }
                         Op::IftConst(t) if fused && room && !data.is_empty() => {
                             let cond = data.pop().is_some_and(|c| c.truthy());
@@ -535,7 +535,7 @@ impl Vm {
                             if cond {
                                 let Some(Value::Compound(c)) = chunk.consts.get(t as usize) else { break Act::Generic };
                                 let tail = i >= ops.len() && tail_ok;
-                                break Act::Call { callee: c.clone(), label: None, site: None, tail, next: i };
+                                break Act::Call { callee: c.clone(), label: None, tail, next: i };
                             }
                             i -= 1;
                         }
@@ -544,13 +544,7 @@ impl Vm {
                             Some(Value::Compound(c)) if !c.elems.is_empty() && c.chunk.get().is_some() => {
                                 i += 1;
                                 let tail = i >= ops.len() && tail_ok;
-                                // A tail call removes the caller, so it keeps the call site itself;
-                                // otherwise the trace finds it in the caller frame below.
-                                let site = match (&chunk.source, chunk.span(i - 1)) {
-                                    (Some(src), Some(span)) if tail => Some(Location { source: src.clone(), span }),
-                                    _ => None,
-                                };
-                                break Act::Call { callee: c.clone(), label: Some(s), site, tail, next: i };
+                                break Act::Call { callee: c.clone(), label: Some(s), tail, next: i };
                             }
                             _ => break Act::Generic,
                         },
@@ -618,7 +612,7 @@ impl Vm {
                         }
                         continue;
                     }
-                    Act::Call { callee, label, site, tail, next } => {
+                    Act::Call { callee, label, tail, next } => {
                         if callee.elems.is_empty() {
                             // Calling `( )` does nothing; in tail position the caller just returns.
                             if tail {
@@ -636,12 +630,34 @@ impl Vm {
                         }
                         let builtins = &self.builtins;
                         callee.chunk.get_or_init(|| lower(builtins, &callee.elems, None, None));
-                        let frame =
-                            Frame::Code { comp: callee, ip: 0, repeat: 0, label, site, top: false, fold: false };
                         if tail {
-                            // §4.4: the frame goes before its last element runs; reuse its slot.
-                            self.frames[top] = frame;
+                            // §4.4: the frame goes before its last element runs; its slot is
+                            // reused. A named tail call keeps the call site itself (its caller
+                            // is gone); other calls find it in the caller frame below.
+                            let site = match label {
+                                Some(_) => self.frames[top].code().and_then(|(c, _, _)| {
+                                    let ch = c.chunk.get()?;
+                                    Some(Location { source: ch.source.clone()?, span: ch.span(next - 1)? })
+                                }),
+                                None => None,
+                            };
+                            if let Frame::Code { comp, ip, repeat, label: l, site: st, top: t, fold } =
+                                &mut self.frames[top]
+                            {
+                                *comp = callee;
+                                (*ip, *repeat, *l, *t, *fold) = (0, 0, label, false, false);
+                                *st = site;
+                            }
                         } else {
+                            let frame = Frame::Code {
+                                comp: callee,
+                                ip: 0,
+                                repeat: 0,
+                                label,
+                                site: None,
+                                top: false,
+                                fold: false,
+                            };
                             self.frames[top].set_ip(next as u32);
                             self.frames[top].set_loop_state(in_body, repeat_left);
                             self.frames.push(frame);
@@ -1446,7 +1462,7 @@ enum Act {
     /// The op at `ip` needs the general path.
     Generic,
     /// Call a compound (a tail call when `tail`); `next` is the caller's next op.
-    Call { callee: Rc<Compound>, label: Option<SymbolId>, site: Option<Location>, tail: bool, next: usize },
+    Call { callee: Rc<Compound>, label: Option<SymbolId>, tail: bool, next: usize },
 }
 
 /// `k OP` on an Int on top of the stack, in place; `false` when the general path must run it.
