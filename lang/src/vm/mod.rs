@@ -602,13 +602,8 @@ impl Vm {
                         if self.data.len() > limit {
                             break Tick::Error(self.data_overflow());
                         }
-                        if self.m.attention {
-                            if let Some(t) = self.after_word() {
-                                break t;
-                            }
-                        }
-                        if budget == 0 {
-                            break Tick::Budget;
+                        if let Some(t) = self.checkpoint(budget) {
+                            break t;
                         }
                         continue;
                     }
@@ -664,13 +659,8 @@ impl Vm {
                         }
                         budget -= 1;
                         until_check = until_check.saturating_sub(1);
-                        if self.m.attention {
-                            if let Some(t) = self.after_word() {
-                                break t;
-                            }
-                        }
-                        if budget == 0 {
-                            break Tick::Budget;
+                        if let Some(t) = self.checkpoint(budget) {
+                            break t;
                         }
                         continue;
                     }
@@ -708,6 +698,16 @@ impl Vm {
         let limit = self.m.limits.data_stack;
         self.data.truncate(limit);
         self.fail(RuntimeError::new(format!("data stack overflow (more than {limit} values)")))
+    }
+
+    /// After a word: the flag checks of §4.5 and the budget; `Some` ends the tick.
+    fn checkpoint(&mut self, budget: u64) -> Option<Tick> {
+        if self.m.attention {
+            if let Some(t) = self.after_word() {
+                return Some(t);
+            }
+        }
+        (budget == 0).then_some(Tick::Budget)
     }
 
     /// The checks of §4.5 that follow a word when a flag asked for them.
