@@ -183,13 +183,13 @@ pub(crate) enum Frame {
     },
     Map {
         list: Rc<Compound>,
-        next: usize,
+        next: u32,
         f: Value,
         site: Option<Location>,
     },
     Filter {
         list: Rc<Compound>,
-        next: usize,
+        next: u32,
         p: Value,
         checking: bool,
         site: Option<Location>,
@@ -199,7 +199,7 @@ pub(crate) enum Frame {
     },
     Pending {
         word: &'static Spelling,
-        args: Vec<Value>,
+        args: Box<[Value]>,
         spin: bool,
         site: Option<Location>,
     },
@@ -930,7 +930,7 @@ impl Vm {
                 self.execute(x, None)
             }
             Frame::Map { list, next, f, .. } => {
-                if let Some(e) = list.elems.get(*next) {
+                if let Some(e) = list.elems.get(*next as usize) {
                     *next += 1;
                     let (e, f) = (e.clone(), f.clone());
                     self.data.push(e);
@@ -954,7 +954,7 @@ impl Vm {
                         self.data.pop();
                     }
                     Ok(())
-                } else if let Some(e) = list.elems.get(*next) {
+                } else if let Some(e) = list.elems.get(*next as usize) {
                     *next += 1;
                     *checking = true;
                     let (e, p) = (e.clone(), p.clone());
@@ -985,8 +985,8 @@ impl Vm {
                 let Some(Frame::Pending { word, args, site, spin }) = self.frames.pop() else {
                     return Err(RuntimeError::internal("pending frame"));
                 };
-                self.data.extend(args);
-                self.held = Some(Frame::Pending { word, args: vec![], site, spin });
+                self.data.extend(args.into_vec());
+                self.held = Some(Frame::Pending { word, args: Box::new([]), site, spin });
                 self.cur_frame = usize::MAX;
                 self.run_word(word)
             }
@@ -1143,7 +1143,7 @@ impl Vm {
             Effect::Pending { args, deadline, spin } => {
                 let args = self.data.split_off(self.data.len().saturating_sub(args));
                 let site = self.site_for_native();
-                self.frames.push(Frame::Pending { word: w, args, spin, site });
+                self.frames.push(Frame::Pending { word: w, args: args.into_boxed_slice(), spin, site });
                 if !spin {
                     self.m.end_tick(deadline);
                 }
@@ -1406,7 +1406,7 @@ impl Vm {
                     }
                 }
                 Frame::Map { list, next, f, .. } => {
-                    for e in list.elems.iter().skip(*next) {
+                    for e in list.elems.iter().skip(*next as usize) {
                         out.extend([Value::Word(core.quote), e.clone()]);
                         thread::push_x(&mut out, f);
                     }
@@ -1420,7 +1420,7 @@ impl Vm {
                             Value::Word(core.ifte),
                         ]);
                     }
-                    for e in list.elems.iter().skip(*next) {
+                    for e in list.elems.iter().skip(*next as usize) {
                         out.extend([Value::Word(core.quote), e.clone(), Value::Word(core.quote), e.clone()]);
                         thread::push_x(&mut out, p);
                         out.extend([
@@ -1584,5 +1584,14 @@ impl Write for CaptureOutput {
 
     fn flush(&mut self) -> std::io::Result<()> {
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod layout {
+    /// Frames are pushed and popped on every call: keep them small.
+    #[test]
+    fn a_frame_is_at_most_48_bytes() {
+        assert!(std::mem::size_of::<super::Frame>() <= 48, "{}", std::mem::size_of::<super::Frame>());
     }
 }
