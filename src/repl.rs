@@ -134,22 +134,52 @@ fn stack_line(vm: &Vm) -> String {
     s
 }
 
-/// The `:stacks` report: both stacks in full.
+/// The `:stacks` report: both stacks in full (a huge value cut to a short prefix).
 fn stacks_report(vm: &Vm) -> String {
-    // Whole reprs, but never a runaway buffer for a huge value.
-    let show = |v: &Value| v.repr_within(1 << 20).unwrap_or_else(|| format!("{} (too large)", v.short_repr()));
-    let data: Vec<String> = vm.data_stack().iter().map(show).collect();
-    let call: Vec<String> = vm.call_stack_display().iter().map(show).collect();
-    format!("data: {}\ncall: {}", data.join(" "), call.join(" "))
+    back_lang::vm::stacks_report(vm.data_stack(), &vm.call_stack_display(), 1 << 20)
 }
 
 fn completion_names(b: &Builtins) -> Vec<String> {
     b.all_names().into_iter().map(str::to_string).collect()
 }
 
+/// The machine thread's side of the conversation with the editor.
+struct Session {
+    tx: Sender<FromVm>,
+    printer: Printer,
+    busy: Arc<AtomicBool>,
+    interrupt: Arc<AtomicBool>,
+    /// When the stack line of the last line is due (100 ms after it, or when the run stops).
+    settle_at: Option<Instant>,
+    running: bool,
+}
+
+impl Session {
+    fn command(&mut self, vm: &mut Vm, c: ToVm) {
+        match c {
+            ToVm::Line(text, n) => match vm.submit(&format!("<repl{n}>"), &text) {
+                Ok(()) => {
+                    let _ = self.tx.send(FromVm::Compiled(None));
+                    self.settle_at = Some(Instant::now() + Duration::from_millis(100));
+                    self.running = true;
+                }
+                Err(e) => {
+                    if !self.running {
+                        // The editor marked the machine busy for this line; nothing runs.
+                        self.busy.store(false, Ordering::Relaxed);
+                        self.interrupt.store(false, Ordering::Relaxed);
+                    }
+                    let _ = self.tx.send(FromVm::Compiled(Some((e.render(), e.is_incomplete()))));
+                }
+            },
+            ToVm::Stacks => show(&self.printer, stacks_report(vm)),
+        }
+    }
+}
+
 /// The machine thread: owns the `Vm` (it is not `Send`), ticks it and answers the editor.
 fn machine_thread(
-    opts: Options,
+    make_machine: impl FnOnce() -> Result<Vm, back_lang::Error>,
     rx: Receiver<ToVm>,
     tx: Sender<FromVm>,
     printer: Printer,
@@ -157,7 +187,7 @@ fn machine_thread(
     flag_tx: Sender<Result<Arc<AtomicBool>, String>>,
     busy: Arc<AtomicBool>,
 ) {
-    let mut vm = match new_machine(builtins(), opts.no_stdlib) {
+    let mut vm = match make_machine() {
         Ok(vm) => vm,
         Err(e) => {
             let _ = flag_tx.send(Err(e.render()));
@@ -167,10 +197,9 @@ fn machine_thread(
     vm.set_output(Box::new(PrinterSink { buf: vec![], printer: printer.clone() }));
     let interrupt = vm.interrupt_handle();
     let _ = flag_tx.send(Ok(interrupt.clone()));
-    let mut settle_at: Option<Instant> = None;
-    let mut running = false;
+    let mut session = Session { tx, printer, busy, interrupt, settle_at: None, running: false };
     loop {
-        let cmd = if running {
+        let cmd = if session.running {
             match rx.try_recv() {
                 Ok(c) => Some(c),
                 Err(std::sync::mpsc::TryRecvError::Empty) => None,
@@ -182,82 +211,54 @@ fn machine_thread(
                 Err(_) => return,
             }
         };
-        match cmd {
-            Some(ToVm::Line(text, n)) => match vm.submit(&format!("<repl{n}>"), &text) {
-                Ok(()) => {
-                    let _ = tx.send(FromVm::Compiled(None));
-                    settle_at = Some(Instant::now() + Duration::from_millis(100));
-                    running = true;
-                }
-                Err(e) => {
-                    if !running {
-                        // The editor marked the machine busy for this line; nothing runs.
-                        busy.store(false, Ordering::Relaxed);
-                        interrupt.store(false, Ordering::Relaxed);
-                    }
-                    let _ = tx.send(FromVm::Compiled(Some((e.render(), e.is_incomplete()))));
-                }
-            },
-            Some(ToVm::Stacks) => show(&printer, stacks_report(&vm)),
-            None => {}
+        if let Some(c) = cmd {
+            session.command(&mut vm, c);
         }
-        if running {
-            busy.store(true, Ordering::Relaxed);
-            let t = vm.tick();
-            let stop = match t {
-                Tick::Idle | Tick::Paused => true,
-                Tick::Yielded | Tick::Budget => false,
-                Tick::Waiting(deadline) => {
-                    // Sleep until the deadline, but wake for a new line.
-                    let dt = (deadline - vm.now()).clamp(0.0, 0.05);
-                    if let Ok(c) = rx.recv_timeout(Duration::from_secs_f64(dt)) {
-                        requeue(&mut vm, c, &tx, &printer, &mut settle_at);
-                    }
-                    false
+        if !session.running {
+            continue;
+        }
+        session.busy.store(true, Ordering::Relaxed);
+        // Programs this machine sent itself (`sendProgram`) arrive between ticks (§8).
+        for e in vm.deliver_mail() {
+            show(&session.printer, e.render());
+        }
+        let stop = match vm.tick() {
+            Tick::Idle | Tick::Paused => !vm.has_mail(),
+            Tick::Yielded | Tick::Budget => false,
+            Tick::Waiting(deadline) => {
+                // Sleep until the deadline, but wake for a new line.
+                let dt = (deadline - vm.now()).clamp(0.0, 0.05);
+                if let Ok(c) = rx.recv_timeout(Duration::from_secs_f64(dt)) {
+                    session.command(&mut vm, c);
                 }
-                Tick::Interrupted => {
-                    vm.flush();
-                    show(&printer, "interrupted".into());
-                    true
-                }
-                Tick::Error(e) => {
-                    vm.flush();
-                    show(&printer, e.render());
-                    true
-                }
-            };
-            if stop {
-                running = false;
-                busy.store(false, Ordering::Relaxed);
-                // A Ctrl-C that came as the program stopped must not hit the next line.
-                interrupt.store(false, Ordering::Relaxed);
-                if let Ok(mut v) = names.vars.lock() {
-                    *v = vm.variable_names().into_iter().map(str::to_string).collect();
-                }
+                false
             }
-            if let Some(at) = settle_at {
-                if stop || Instant::now() >= at {
-                    settle_at = None;
-                    let _ = tx.send(FromVm::Settled(stack_line(&vm)));
-                }
+            Tick::Interrupted => {
+                vm.flush();
+                show(&session.printer, "interrupted".into());
+                true
+            }
+            Tick::Error(e) => {
+                vm.flush();
+                show(&session.printer, e.render());
+                true
+            }
+        };
+        if stop {
+            session.running = false;
+            session.busy.store(false, Ordering::Relaxed);
+            // A Ctrl-C that came as the program stopped must not hit the next line.
+            session.interrupt.store(false, Ordering::Relaxed);
+            if let Ok(mut v) = names.vars.lock() {
+                *v = vm.variable_names().into_iter().map(str::to_string).collect();
             }
         }
-    }
-}
-
-/// A command that arrived while the machine slept through a wait.
-fn requeue(vm: &mut Vm, c: ToVm, tx: &Sender<FromVm>, printer: &Printer, settle_at: &mut Option<Instant>) {
-    match c {
-        ToVm::Line(text, n) => match vm.submit(&format!("<repl{n}>"), &text) {
-            Ok(()) => {
-                let _ = tx.send(FromVm::Compiled(None));
-                *settle_at = Some(Instant::now() + Duration::from_millis(100));
+        if let Some(at) = session.settle_at {
+            if stop || Instant::now() >= at {
+                session.settle_at = None;
+                let _ = session.tx.send(FromVm::Settled(stack_line(&vm)));
             }
-            Err(e) => {
-                let _ = tx.send(FromVm::Compiled(Some((e.render(), e.is_incomplete()))));
-            }
-        },
-        ToVm::Stacks => show(printer, stacks_report(vm)),
+        }
     }
 }
 
@@ -292,12 +293,12 @@ pub fn main(opts: &Options) -> i32 {
     let (vm_tx, from_vm) = channel();
     let (flag_tx, flag_rx) = channel();
     let busy = Arc::new(AtomicBool::new(false));
-    let thread_opts = opts.clone();
-    let (p2, n2, b2) = (printer.clone(), names.clone(), busy.clone());
+    let (p2, n2, b2, builtins2, no_stdlib) = (printer.clone(), names.clone(), busy.clone(), b.clone(), opts.no_stdlib);
+    let make_machine = move || new_machine(builtins2, no_stdlib);
     let spawned = std::thread::Builder::new()
         .name("machine".into())
         .stack_size(256 << 20)
-        .spawn(move || machine_thread(thread_opts, vm_rx, vm_tx, p2, n2, flag_tx, b2));
+        .spawn(move || machine_thread(make_machine, vm_rx, vm_tx, p2, n2, flag_tx, b2));
     if let Err(e) = spawned {
         eprintln!("back: cannot start the machine: {e}");
         return 2;

@@ -2,11 +2,10 @@
 
 use crate::cli::{Input, Options};
 use crate::machine::{builtins, new_machine};
-use back_lang::{disassemble_program, Tick, Vm};
+use back_lang::{disassemble_program, Error, Tick, Vm};
 use std::io::{Read, Write};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::Duration;
 
 /// Reads one input: `(source name, text)`; `Err` is a message for exit status 2.
 fn read_input(input: &Input) -> Result<(String, String), String> {
@@ -75,36 +74,21 @@ pub fn main(opts: &Options) -> i32 {
 
 fn run_all(vm: &mut Vm, texts: &[(String, String)]) -> i32 {
     for (name, text) in texts {
-        if let Err(e) = vm.submit(name, text) {
-            vm.flush();
-            eprint!("{}", e.render());
-            return 1;
-        }
-        loop {
-            match vm.tick() {
-                Tick::Idle => break,
-                Tick::Yielded | Tick::Budget => {}
-                Tick::Waiting(t) => {
-                    let dt = t - vm.now();
-                    if dt > 0.0 {
-                        std::thread::sleep(Duration::from_secs_f64(dt.min(0.05)));
-                    }
-                }
-                Tick::Paused => {
-                    vm.flush();
-                    eprintln!("back: paused ({} left to run)", vm.call_stack_len());
-                    return 0;
-                }
-                Tick::Interrupted => {
-                    vm.flush();
-                    eprintln!("interrupted");
-                    return 130;
-                }
-                Tick::Error(e) => {
-                    vm.flush();
-                    eprint!("{}", e.render());
-                    return 1;
-                }
+        let outcome = vm.submit(name, text).map_err(Error::from).and_then(|()| vm.run_until_idle());
+        vm.flush();
+        match outcome {
+            Ok(Tick::Paused) => {
+                eprintln!("back: paused ({} left to run)", vm.call_stack_len());
+                return 0;
+            }
+            Ok(Tick::Interrupted) => {
+                eprintln!("interrupted");
+                return 130;
+            }
+            Ok(_) => {}
+            Err(e) => {
+                eprint!("{}", e.render());
+                return 1;
             }
         }
     }

@@ -39,6 +39,10 @@ fn spec_11_15_rows() {
     assert!(text(&o.stderr).starts_with("syntax error: invalid token `@`"));
     assert_eq!((text(&o.stdout).as_str(), o.status.code()), ("", Some(1)));
 
+    // A machine's mail to itself is delivered between ticks (§8).
+    let o = back(&["-e", "\"1 2 +\" \"main\" sendProgram 5", "--stack"]);
+    assert_eq!((text(&o.stdout).as_str(), o.status.code()), ("5\n3\n", Some(0)));
+
     let o = back(&["-e", "1 pause 2", "--stack"]);
     assert_eq!(text(&o.stderr), "back: paused (1 left to run)\n");
     assert_eq!((text(&o.stdout).as_str(), o.status.code()), ("1\n", Some(0)));

@@ -11,6 +11,14 @@ fn stack(vm: &Vm) -> Vec<String> {
     vm.data_stack().iter().map(|v| v.repr()).collect()
 }
 
+/// A fresh machine whose output is kept.
+fn captured() -> (Vm, CaptureOutput) {
+    let mut vm = Vm::new(builtins(), "main");
+    let out = CaptureOutput::default();
+    vm.set_output(Box::new(out.clone()));
+    (vm, out)
+}
+
 /// Submits `text` and ticks until idle or paused.
 fn submit_run(vm: &mut Vm, text: &str) {
     vm.submit("<repl>", text).expect("compiles");
@@ -95,9 +103,7 @@ fn run_to_wait(vm: &mut Vm) {
 #[test]
 fn a_line_submitted_during_a_wait_runs_first() {
     // 0.5 waitForSeconds "done" print ⏎ "interrupt" print (during the wait) → out interrupt done
-    let mut vm = Vm::new(builtins(), "main");
-    let out = CaptureOutput::default();
-    vm.set_output(Box::new(out.clone()));
+    let (mut vm, out) = captured();
     vm.submit("<repl1>", "0.5 waitForSeconds \"done\" print").expect("compiles");
     run_to_wait(&mut vm);
     submit_run(&mut vm, "\"interrupt\" print");
@@ -107,9 +113,7 @@ fn a_line_submitted_during_a_wait_runs_first() {
 
 #[test]
 fn clear_stacks_during_a_wait_throws_it_away() {
-    let mut vm = Vm::new(builtins(), "main");
-    let out = CaptureOutput::default();
-    vm.set_output(Box::new(out.clone()));
+    let (mut vm, out) = captured();
     vm.submit("<repl1>", "0.5 waitForSeconds \"done\" print").expect("compiles");
     run_to_wait(&mut vm);
     submit_run(&mut vm, "clearStacks");
@@ -121,9 +125,7 @@ fn clear_stacks_during_a_wait_throws_it_away() {
 
 #[test]
 fn a_wait_keeps_its_deadline_across_an_interrupt() {
-    let mut vm = Vm::new(builtins(), "main");
-    let out = CaptureOutput::default();
-    vm.set_output(Box::new(out.clone()));
+    let (mut vm, out) = captured();
     vm.submit("<repl1>", "0.2 waitForSeconds \"done\" print").expect("compiles");
     run_to_wait(&mut vm);
     vm.interrupt_handle().store(true, std::sync::atomic::Ordering::Relaxed);

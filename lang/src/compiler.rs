@@ -141,13 +141,11 @@ impl<'b> Compiler<'b> {
         Err(e)
     }
 
-    fn dangling_check(&self, span: Span) -> Result<(), CompileError> {
+    /// A `'` still waiting for its operand where a body ends is a compile error.
+    fn dangling_check(&self) -> Result<(), CompileError> {
         match self.bodies.last().and_then(|b| b.quote_pending) {
             Some(q) => Err(self.err(K::DanglingQuote, "`'` needs a word after it", q)),
-            None => {
-                let _ = span;
-                Ok(())
-            }
+            None => Ok(()),
         }
     }
 
@@ -160,7 +158,7 @@ impl<'b> Compiler<'b> {
     }
 
     fn bar(&mut self, bare: &str, span: Span) -> Result<(), CompileError> {
-        self.dangling_check(span)?;
+        self.dangling_check()?;
         let b = self.top();
         if b.kind != BodyKind::Brace {
             return Err(self.err(K::MisplacedBar, format!("`{bare}` outside `{{ }}`"), span));
@@ -179,7 +177,7 @@ impl<'b> Compiler<'b> {
         if self.top().kind != kind {
             return Err(self.err(K::Unmatched, format!("unmatched `{bare}`"), span));
         }
-        self.dangling_check(span)?;
+        self.dangling_check()?;
         let body = match self.bodies.pop() {
             Some(b) => b,
             None => return Err(self.err(K::Unmatched, format!("unmatched `{bare}`"), span)),
@@ -255,9 +253,7 @@ impl<'b> Compiler<'b> {
     }
 
     fn finish(mut self) -> Result<Rc<Compound>, CompileError> {
-        if let Some(q) = self.top().quote_pending {
-            return Err(self.err(K::DanglingQuote, "`'` needs a word after it", q));
-        }
+        self.dangling_check()?;
         if self.bodies.len() > 1 {
             let b = self.top();
             let (open, what) = (b.open, if b.kind == BodyKind::Paren { "(" } else { "{" });

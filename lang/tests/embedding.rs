@@ -186,6 +186,12 @@ fn deep_recursion_and_huge_lists_are_errors_not_crashes() {
     let mut vm = Vm::new(core_builtins(), "d");
     let e = vm.run("<t>", "( r 1 ) \"r\" store r").err().map(|e| e.render()).unwrap_or_default();
     assert!(e.starts_with("error: call stack overflow (more than 100000 nested calls)"));
+    // A line typed on the full call stack still runs, so the machine can be recovered.
+    vm.run("<t>", "clearStacks 7").expect("runs");
+    assert!(vm.is_idle());
+    assert!(vm.data_stack().is_empty());
+    vm.run("<t>", "7").expect("runs");
+    assert_eq!(stack(&vm), ["7"]);
     let mut vm = Vm::new(core_builtins(), "d");
     let e = vm.run("<t>", "( 1 ) 20000000 replicateWord").err().map(|e| e.render()).unwrap_or_default();
     assert!(e.starts_with("error: data stack overflow (more than 10000000 values)"), "{e}");

@@ -137,6 +137,26 @@ impl Machine {
         self.vars[i] = Some(v);
     }
 
+    /// Resolves a symbol one hop (§4.3): the variable's value, else the builtin of that name.
+    pub(crate) fn resolve(&self, b: &Builtins, s: SymbolId) -> Result<Value, RuntimeError> {
+        if let Some(v) = self.var(s) {
+            return Ok(v.clone());
+        }
+        match b.lookup(symbol_name(s)) {
+            Some(w) => Ok(Value::Word(w)),
+            None => Err(unknown_word_error(b, self, symbol_name(s))),
+        }
+    }
+
+    /// One more hop of a symbol chain that started at `first`: an error at the hop limit.
+    pub(crate) fn count_hop(&self, hops: &mut usize, first: SymbolId) -> Result<(), RuntimeError> {
+        *hops += 1;
+        if *hops >= self.limits.symbol_hops {
+            return Err(RuntimeError::new(format!("symbol `{}` leads to a cycle of symbols", symbol_name(first))));
+        }
+        Ok(())
+    }
+
     pub(crate) fn end_tick(&mut self, deadline: Option<f64>) {
         self.tick_end = Some(deadline);
         self.attention = true;
@@ -227,12 +247,6 @@ impl Frame {
         match self {
             Frame::While { cond, body, collapsed, .. } => Some((cond.chunk.get()?, body.chunk.get()?, *collapsed)),
             _ => None,
-        }
-    }
-
-    fn set_in_body(&mut self, now: bool) {
-        if let Frame::While { in_body, .. } = self {
-            *in_body = now;
         }
     }
 
@@ -387,15 +401,9 @@ impl Vm {
     pub fn submit(&mut self, source_name: &str, text: &str) -> Result<(), CompileError> {
         let comp = (self.m.compile)(&self.builtins, Source::new(source_name, text))?;
         self.m.paused = false;
+        // An empty submission only resumes (in step mode the next tick runs one word). A
+        // submission always lands, even on a full call stack, so `clearStacks` can recover it.
         if comp.elems.is_empty() {
-            if self.m.step_mode && !self.frames.is_empty() {
-                // In step mode an empty submission runs one word: the next tick does.
-            }
-            return Ok(());
-        }
-        if self.frames.len() >= self.m.limits.call_depth {
-            // The only way a submission can fail after compiling: report it as it would run.
-            self.m.paused = true;
             return Ok(());
         }
         self.frames.push(Frame::Code { comp, ip: 0, repeat: 0, label: None, site: None, top: true, fold: false });
@@ -582,7 +590,7 @@ impl Vm {
                     }
                     Act::Yield => {
                         self.frames[top].set_ip(0);
-                        self.frames[top].set_in_body(false);
+                        self.frames[top].set_loop_state(false, 0);
                         self.m.end_tick(None);
                         if let Some(t) = self.after_word() {
                             break t;
@@ -623,8 +631,7 @@ impl Vm {
                             }
                             continue;
                         }
-                        let builtins = &self.builtins;
-                        callee.chunk.get_or_init(|| lower(builtins, &callee.elems, None, None));
+                        compiled(&self.builtins, &callee);
                         if tail {
                             // §4.4: the frame goes before its last element runs; its slot is
                             // reused. A named tail call keeps the call site itself (its caller
@@ -1005,8 +1012,7 @@ impl Vm {
                 self.m.limits.call_depth
             )));
         }
-        let builtins = &self.builtins;
-        c.chunk.get_or_init(|| lower(builtins, &c.elems, None, None));
+        compiled(&self.builtins, &c);
         // Only a tail call (its caller already gone) keeps the site; see `fail`.
         let site = if label.is_some() && self.cur_frame == usize::MAX { self.current_location() } else { None };
         self.frames.push(Frame::Code { comp: c, ip: 0, repeat: 0, label, site, top: false, fold: false });
@@ -1061,21 +1067,9 @@ impl Vm {
             match v {
                 Value::Compound(c) => return self.call(c, label),
                 Value::Symbol(s) => {
-                    hops += 1;
-                    if hops >= self.m.limits.symbol_hops {
-                        let a = symbol_name(first.unwrap_or(s));
-                        return Err(RuntimeError::new(format!("symbol `{a}` leads to a cycle of symbols")));
-                    }
-                    match self.m.var(s) {
-                        Some(val) => {
-                            v = val.clone();
-                            label = Some(s);
-                        }
-                        None => match self.builtins.lookup(symbol_name(s)) {
-                            Some(w) => v = Value::Word(w),
-                            None => return Err(self.unknown_word(s)),
-                        },
-                    }
+                    self.m.count_hop(&mut hops, first.unwrap_or(s))?;
+                    v = self.m.resolve(&self.builtins, s)?;
+                    label = if matches!(v, Value::Word(_)) { None } else { Some(s) };
                 }
                 Value::Word(w) => match self.run_native(w)? {
                     Some((next, undo)) => {
@@ -1099,11 +1093,6 @@ impl Vm {
                 }
             }
         }
-    }
-
-    /// `unknown word `s``, with a close match when there is one (§5.2).
-    pub(crate) fn unknown_word(&self, s: SymbolId) -> RuntimeError {
-        unknown_word_error(&self.builtins, &self.m, symbol_name(s))
     }
 
     fn run_word(&mut self, w: &'static Spelling) -> Result<(), RuntimeError> {
@@ -1156,21 +1145,8 @@ impl Vm {
                 Ok(None)
             }
             Effect::PrintStacks => {
-                let limit = self.m.limits.string_len;
-                let show = |v: &Value| v.repr_within(limit).unwrap_or_else(|| v.short_repr());
-                let data: Vec<String> = self.data.iter().map(show).collect();
-                let call: Vec<String> = self.call_stack_display().iter().map(show).collect();
-                let mut d = "data:".to_string();
-                for r in data {
-                    d.push(' ');
-                    d.push_str(&r);
-                }
-                let mut c = "call:".to_string();
-                for r in call {
-                    c.push(' ');
-                    c.push_str(&r);
-                }
-                let _ = writeln!(self.m.out, "{d}\n{c}");
+                let report = stacks_report(&self.data, &self.call_stack_display(), self.m.limits.string_len);
+                let _ = writeln!(self.m.out, "{report}");
                 Ok(None)
             }
             Effect::Yield => {
@@ -1191,32 +1167,11 @@ impl Vm {
         let site = self.site_for_native();
         match c {
             Control::While { cond, body, collapsed } => {
-                let builtins = &self.builtins;
-                cond.chunk.get_or_init(|| lower(builtins, &cond.elems, None, None));
-                body.chunk.get_or_init(|| lower(builtins, &body.elems, None, None));
+                compiled(&self.builtins, &cond);
+                compiled(&self.builtins, &body);
                 self.frames.push(Frame::While { cond, body, collapsed, in_body: false, ip: 0, site })
             }
-            Control::Replicate { x: Value::Compound(c), n } => {
-                // One frame that restarts itself: no frame push per run (§10 native loop frames).
-                if n > 0 && !c.elems.is_empty() {
-                    let builtins = &self.builtins;
-                    c.chunk.get_or_init(|| lower(builtins, &c.elems, None, None));
-                    self.frames.push(Frame::Code {
-                        comp: c,
-                        ip: 0,
-                        repeat: (n - 1) as u64,
-                        label: None,
-                        site: None,
-                        top: false,
-                        fold: false,
-                    })
-                }
-            }
-            Control::Replicate { x, n } => {
-                if n > 0 {
-                    self.frames.push(Frame::Replicate { x, left: n, site })
-                }
-            }
+            Control::Replicate { x, n } => self.push_repeat(x, n, false, site),
             Control::Map { list, f } => {
                 self.data.push(Value::Word(self.builtins.core.open));
                 self.frames.push(Frame::Map { list, next: 0, f, site })
@@ -1227,26 +1182,7 @@ impl Vm {
             }
             Control::Accumulate { list, f } => {
                 self.data.extend(list.elems.iter().cloned());
-                let n = list.elems.len() as i64 - 1;
-                if n > 0 {
-                    match f {
-                        Value::Compound(c) if !c.elems.is_empty() => {
-                            let builtins = &self.builtins;
-                            c.chunk.get_or_init(|| lower(builtins, &c.elems, None, None));
-                            self.frames.push(Frame::Code {
-                                comp: c,
-                                ip: 0,
-                                repeat: (n - 1) as u64,
-                                label: None,
-                                site: None,
-                                top: false,
-                                fold: true,
-                            })
-                        }
-                        Value::Compound(_) => {}
-                        x => self.frames.push(Frame::Replicate { x, left: n, site }),
-                    }
-                }
+                self.push_repeat(f, list.elems.len() as i64 - 1, true, site);
             }
             Control::Insert(items) => {
                 // Outside threads the inserted code simply runs next.
@@ -1260,6 +1196,23 @@ impl Vm {
             Control::Call(comp) => return self.call(comp, None),
         }
         Ok(())
+    }
+
+    /// Runs `x` n times from here on: a compound as one code frame that restarts itself (no
+    /// frame per run, §10), anything else in a `Replicate` frame. `fold` marks `accumulate`.
+    fn push_repeat(&mut self, x: Value, n: i64, fold: bool, site: Option<Location>) {
+        if n <= 0 {
+            return;
+        }
+        match x {
+            Value::Compound(c) if c.elems.is_empty() => {}
+            Value::Compound(c) => {
+                compiled(&self.builtins, &c);
+                let repeat = (n - 1) as u64;
+                self.frames.push(Frame::Code { comp: c, ip: 0, repeat, label: None, site: None, top: false, fold });
+            }
+            x => self.frames.push(Frame::Replicate { x, left: n, site }),
+        }
     }
 
     /// The dedicated ops: the common case inline, anything else through the word's native.
@@ -1545,6 +1498,28 @@ fn fast_inline(data: &mut Vec<Value>, f: FastOp) -> bool {
         }
         _ => false,
     }
+}
+
+/// The chunk of a compound, lowered on its first call (bodies built at run time).
+fn compiled<'c>(builtins: &Builtins, c: &'c Compound) -> &'c crate::bytecode::Chunk {
+    c.chunk.get_or_init(|| lower(builtins, &c.elems, None, None))
+}
+
+/// The `printStacks` text: `data:` and `call:` lines with each value's repr (cut to a short
+/// prefix when it would pass `limit` bytes).
+pub fn stacks_report<'a>(data: &[Value], call: impl IntoIterator<Item = &'a Value>, limit: usize) -> String {
+    let show = |v: &Value| v.repr_within(limit).unwrap_or_else(|| v.short_repr());
+    let mut out = "data:".to_string();
+    for v in data {
+        out.push(' ');
+        out.push_str(&show(v));
+    }
+    out.push_str("\ncall:");
+    for v in call {
+        out.push(' ');
+        out.push_str(&show(v));
+    }
+    out
 }
 
 /// `unknown word `name``, plus `help: did you mean `x`?` for a close match among builtins and variables.

@@ -1,8 +1,8 @@
 //! Thread values (§7): one step of a thread against its own isolated data and code, with the
 //! code-running words inserting their §7.3 forms at the front of the thread's code.
 
-use super::{unknown_word_error, Machine};
-use crate::dictionary::{symbol_name, Builtins, CoreWords, Spelling};
+use super::{stacks_report, Machine};
+use crate::dictionary::{Builtins, CoreWords, Spelling};
 use crate::error::RuntimeError;
 use crate::pack::{Control, Ctx, Effect};
 use crate::value::{Thread, Value};
@@ -108,20 +108,10 @@ fn exec(
                 return Ok(());
             }
             Value::Symbol(s) => {
-                hops += 1;
-                if hops >= m.limits.symbol_hops {
-                    let a = symbol_name(first.unwrap_or(s));
-                    return Err(RuntimeError::new(format!("symbol `{a}` leads to a cycle of symbols")));
-                }
-                v = match m.var(s) {
-                    Some(val) => val.clone(),
-                    None => match b.lookup(symbol_name(s)) {
-                        Some(w) => Value::Word(w),
-                        None => return Err(unknown_word_error(b, m, symbol_name(s))),
-                    },
-                };
+                m.count_hop(&mut hops, first.unwrap_or(s))?;
+                v = m.resolve(b, s)?;
             }
-            Value::Word(w) => match run_word(m, b, w, d, c, depth)? {
+            Value::Word(w) => match run_word(m, b, w, d, c)? {
                 Some(next) => v = next,
                 None => return Ok(()),
             },
@@ -140,7 +130,6 @@ fn run_word(
     w: &'static Spelling,
     d: &mut Vec<Value>,
     c: &mut VecDeque<Value>,
-    depth: u32,
 ) -> Result<Option<Value>, RuntimeError> {
     let Some(def) = b.words.get(w.word.0 as usize) else {
         return Err(RuntimeError::internal("unknown word id"));
@@ -238,21 +227,11 @@ fn run_word(
         }
         Effect::ClearCallStack => c.clear(),
         Effect::PrintStacks => {
-            let mut line = "data:".to_string();
-            for v in d.iter() {
-                line.push(' ');
-                line.push_str(&v.repr_within(m.limits.string_len).unwrap_or_else(|| v.short_repr()));
-            }
-            line.push_str("\ncall:");
-            for v in c.iter() {
-                line.push(' ');
-                line.push_str(&v.repr_within(m.limits.string_len).unwrap_or_else(|| v.short_repr()));
-            }
-            let _ = writeln!(m.out, "{line}");
+            let report = stacks_report(d, c.iter(), m.limits.string_len);
+            let _ = writeln!(m.out, "{report}");
         }
         Effect::Yield => m.end_tick(None),
     }
-    let _ = depth;
     Ok(None)
 }
 

@@ -54,12 +54,12 @@ pub(crate) const PRIMS: &[Prim] = &[
         &[],
         "( t -- )",
         "a cooperative wait until the clock reaches t; other lines and machines keep running",
-        wait_until,
+        |c| until(c, false),
     ),
     p("spinForSeconds", &[], "( n -- )", "a busy wait of n seconds (interrupts still stop it)", |c| {
         wait_for(c, "spinUntil")
     }),
-    p("spinUntil", &[], "( t -- )", "a busy wait until the clock reaches t", spin_until),
+    p("spinUntil", &[], "( t -- )", "a busy wait until the clock reaches t", |c| until(c, true)),
     p("now", &[], "( -- d )", "the machine's clock in seconds (Unix time by default)", |c| {
         let t = c.now();
         c.push_double(t);
@@ -106,22 +106,16 @@ fn assert(ctx: &mut Ctx, want: bool) -> Result<(), RuntimeError> {
     Ok(())
 }
 
-fn wait_until(ctx: &mut Ctx) -> Result<(), RuntimeError> {
+/// `t waitUntil` / `t spinUntil`: done once the clock reaches t; otherwise the word stays
+/// pending with t, ending the tick (a cooperative wait) or not (a busy wait).
+fn until(ctx: &mut Ctx, busy: bool) -> Result<(), RuntimeError> {
     let t = ctx.check(1, "a number", |a| a[0].as_f64())?;
     if ctx.now() >= t || t.is_nan() {
         ctx.drop_args(1);
+    } else if busy {
+        ctx.spin(1);
     } else {
         ctx.wait(1, Some(t));
-    }
-    Ok(())
-}
-
-fn spin_until(ctx: &mut Ctx) -> Result<(), RuntimeError> {
-    let t = ctx.check(1, "a number", |a| a[0].as_f64())?;
-    if ctx.now() >= t || t.is_nan() {
-        ctx.drop_args(1);
-    } else {
-        ctx.spin(1);
     }
     Ok(())
 }

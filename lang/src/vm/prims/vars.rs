@@ -141,13 +141,7 @@ fn help(ctx: &mut Ctx) -> Result<(), RuntimeError> {
 /// One `deref` step: `Ok(None)` when the value is not a symbol.
 fn deref_one(ctx: &Ctx, v: &Value) -> Result<Option<Value>, RuntimeError> {
     let Value::Symbol(s) = v else { return Ok(None) };
-    if let Some(val) = ctx.m.var(*s) {
-        return Ok(Some(val.clone()));
-    }
-    match ctx.builtins.lookup(symbol_name(*s)) {
-        Some(w) => Ok(Some(Value::Word(w))),
-        None => Err(crate::vm::unknown_word_error(ctx.builtins, ctx.m, symbol_name(*s))),
-    }
+    ctx.m.resolve(ctx.builtins, *s).map(Some)
 }
 
 fn deref(ctx: &mut Ctx) -> Result<(), RuntimeError> {
