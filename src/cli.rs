@@ -36,7 +36,9 @@ usage:
   back FILE.back [MORE …]      run files in order on one machine (`-` reads stdin)
   back -e 'PROGRAM' [-e …]     run program text (files and -e mix, in order)
   back --disasm FILE|-e PROG   print the bytecode instead of running
-  back test [PATHS]            run Back test files
+  back test [PATHS]            run the Back test files under PATHS (default tests/back
+                               and stdlib/tests): one line per test, then `N passed, N failed`
+                               options: --timeout SECS (per test, default 60), --verbose
 
 options:
   --stack        after the run, print the data stack to stdout, one repr per line

@@ -1,5 +1,6 @@
 //! Builds the machine every front end uses: the installed packs, the embedded standard library
-//! for `import`, the working directory as the import base, and the packs' Back sources.
+//! (loaded, and found by `import`), the working directory as the import base, and the packs'
+//! Back sources.
 
 use back_lang::{core_builtins, Builtins, Error, Vm};
 use std::sync::Arc;
@@ -14,7 +15,7 @@ pub fn new_machine(builtins: Arc<Builtins>, no_stdlib: bool) -> Result<Vm, Error
     let mut vm = Vm::new(builtins, "main");
     vm.set_base_dir(std::env::current_dir().ok());
     if !no_stdlib {
-        vm.set_library(back_stdlib::FILES);
+        back_stdlib::install(&mut vm)?;
     }
     vm.load_pack_sources()?;
     Ok(vm)

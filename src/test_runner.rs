@@ -1,6 +1,92 @@
-//! `back test`: the subcommand is reserved here; the stdlib issue brings the runner itself.
+//! `back test [PATHS]`: runs Back test files, each in a fresh machine (with this binary's packs
+//! and the standard library), prints one line per test and the closing `N passed, N failed`.
 
-pub fn main(_paths: &[String]) -> i32 {
-    eprintln!("back test: the Back test runner arrives with the standard library (issue 3)");
-    2
+use crate::machine::{builtins, new_machine};
+use back_stdlib::{find_test_files, run_test_file, TestOutcome, DEFAULT_TEST_DIRS};
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Duration;
+
+struct TestArgs {
+    paths: Vec<PathBuf>,
+    timeout: Duration,
+    verbose: bool,
+}
+
+fn parse(args: &[String]) -> Result<TestArgs, String> {
+    let mut t = TestArgs { paths: vec![], timeout: Duration::from_secs(60), verbose: false };
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--timeout" => {
+                let v = it.next().ok_or("--timeout needs a number of seconds")?;
+                let secs: f64 = v.parse().map_err(|_| format!("--timeout needs a number of seconds, not `{v}`"))?;
+                if !(secs > 0.0 && secs.is_finite()) {
+                    return Err(format!("--timeout needs a positive number of seconds, not `{v}`"));
+                }
+                t.timeout = Duration::from_secs_f64(secs);
+            }
+            "-v" | "--verbose" => t.verbose = true,
+            s if s.starts_with('-') && s != "-" => return Err(format!("unknown option `{s}` for `back test`")),
+            p => t.paths.push(PathBuf::from(p)),
+        }
+    }
+    Ok(t)
+}
+
+pub fn main(args: &[String]) -> i32 {
+    let t = match parse(args) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("back test: {e}");
+            return 2;
+        }
+    };
+    let paths: Vec<PathBuf> = if t.paths.is_empty() {
+        DEFAULT_TEST_DIRS.iter().map(PathBuf::from).filter(|p| p.exists()).collect()
+    } else {
+        t.paths.clone()
+    };
+    let files = match find_test_files(&paths) {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("back test: {e}");
+            return 2;
+        }
+    };
+    if files.is_empty() {
+        eprintln!("back test: no test files found");
+    }
+    let b = builtins();
+    let (mut passed, mut failed) = (0usize, 0usize);
+    let mut report = |o: &TestOutcome| {
+        let mut out = std::io::stdout().lock();
+        let _ = writeln!(out, "{}", o.line());
+        let _ = out.flush();
+        if o.failure.is_some() {
+            failed += 1;
+            if t.verbose {
+                if let Some(d) = &o.detail {
+                    eprint!("{d}");
+                }
+            }
+        } else {
+            passed += 1;
+        }
+    };
+    for file in files {
+        match new_machine(b.clone(), false) {
+            Ok(mut vm) => {
+                run_test_file(&file, &mut vm, t.timeout, &mut report);
+                vm.flush();
+            }
+            Err(e) => report(&TestOutcome {
+                name: file.display().to_string(),
+                failure: Some(format!("the machine did not start: {}", e.render().lines().next().unwrap_or(""))),
+                detail: None,
+            }),
+        }
+    }
+    println!("{passed} passed, {failed} failed");
+    i32::from(failed > 0)
 }

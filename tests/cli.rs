@@ -95,7 +95,7 @@ fn help_version_and_reserved_subcommands() {
     assert_eq!(o.status.code(), Some(0));
     let o = back(&["--version"]);
     assert!(text(&o.stdout).starts_with("back "));
-    for sub in ["test", "sim", "eval", "vision-eval"] {
+    for sub in ["sim", "eval", "vision-eval"] {
         let o = back(&[sub]);
         assert_eq!(o.status.code(), Some(2), "{sub}");
     }

@@ -230,6 +230,8 @@ pub(crate) enum Control {
     },
     /// Code that runs next: in a thread it goes to the front of C (the waits' `t waitUntil`).
     Insert(Vec<Value>),
+    /// `catch`: execute x with the data stack saved; a runtime error inside restores it.
+    Catch(Value),
 }
 
 /// Values a native popped before asking to execute something: if that execution fails at
@@ -270,6 +272,33 @@ pub(crate) enum Effect {
     ClearCallStack,
     PrintStacks,
     Yield,
+    /// The word whose body is running fails as a whole (`expectArgs`, `wordError`).
+    FailAsWord(WordFailure),
+}
+
+/// Why a word written in Back fails, worded once its name is known: the innermost compound
+/// frame that a symbol called, which the VM unwinds so the word fails as a builtin would.
+#[derive(Debug)]
+pub(crate) enum WordFailure {
+    /// `` `W` MESSAGE ``
+    Message(String),
+    /// ``stack underflow: `W` needs N values, found M``
+    Underflow { need: usize, found: usize },
+    /// `` `W` expected DESC, found R1 and R2 ``
+    Type { desc: String, found: String },
+}
+
+impl WordFailure {
+    pub(crate) fn message(&self, word: &str) -> String {
+        match self {
+            WordFailure::Message(m) => format!("`{word}` {m}"),
+            WordFailure::Underflow { need, found } => {
+                let vals = if *need == 1 { "value" } else { "values" };
+                format!("stack underflow: `{word}` needs {need} {vals}, found {found}")
+            }
+            WordFailure::Type { desc, found } => format!("`{word}` expected {desc}, found {found}"),
+        }
+    }
 }
 
 /// Per-machine state that packs keep (robot handles, vision state), keyed by type.

@@ -1,4 +1,10 @@
-//! The Back standard library: `.back` sources embedded into the binary (filled in by the stdlib issue).
+//! The Back standard library: `.back` sources embedded in the binary and loaded into every
+//! machine, their generated reference, and the engine of `back test`.
 
-/// The embedded standard library files, as `(name, source)` pairs that `import` finds last.
-pub const FILES: &[(&str, &str)] = &[];
+mod library;
+mod reference;
+mod testing;
+
+pub use library::{install, FILES};
+pub use reference::{reference_markdown, stdlib_words, CORE_PRIMITIVES};
+pub use testing::{find_test_files, run_test_file, TestOutcome, DEFAULT_TEST_DIRS};

@@ -9,7 +9,7 @@ use crate::bytecode::{lower, FastOp, Op};
 use crate::dictionary::{symbol_name, Builtins, Spelling, SymbolId};
 use crate::error::{CompileError, RuntimeError, TraceEntry};
 use crate::host::PostOffice;
-use crate::pack::{Control, Ctx, Effect, Extensions, Undo};
+use crate::pack::{Control, Ctx, Effect, Extensions, Undo, WordFailure};
 use crate::span::{Location, Source};
 use crate::value::{num_cmp, Compound, Value};
 use std::cmp::Ordering;
@@ -223,6 +223,12 @@ pub(crate) enum Frame {
         spin: bool,
         site: Option<Location>,
     },
+    /// `catch`: the data stack as it was when the protected value started; a runtime error
+    /// above this frame unwinds to it and restores that stack.
+    Catch {
+        saved: Box<[Value]>,
+        site: Option<Location>,
+    },
 }
 
 impl Frame {
@@ -410,6 +416,17 @@ impl Vm {
         Ok(())
     }
 
+    /// Puts a compound on top of the call stack, as if its text had been submitted, and resumes
+    /// the machine (the test runner calls each test body this way).
+    pub fn submit_compound(&mut self, comp: Rc<Compound>) {
+        self.m.paused = false;
+        if comp.elems.is_empty() {
+            return;
+        }
+        compiled(&self.builtins, &comp);
+        self.frames.push(Frame::Code { comp, ip: 0, repeat: 0, label: None, site: None, top: true, fold: false });
+    }
+
     /// Submits every program waiting in this machine's mailbox (§8), under `<from SENDER>`.
     pub fn deliver_mail(&mut self) -> Vec<CompileError> {
         let mut errs = vec![];
@@ -575,7 +592,10 @@ impl Vm {
                     }
                     Act::Done => {
                         if let Err(e) = self.frame_done() {
-                            break Tick::Error(self.fail(e));
+                            match self.raise(e) {
+                                Some(t) => break t,
+                                None => continue,
+                            }
                         }
                         if self.m.attention {
                             if let Some(t) = self.after_word() {
@@ -604,11 +624,17 @@ impl Vm {
                         // an interrupt never falls between a loop's condition and its test.
                         if next >= n_ops {
                             if let Err(e) = self.frame_done() {
-                                break Tick::Error(self.fail(e));
+                                match self.raise(e) {
+                                    Some(t) => break t,
+                                    None => continue,
+                                }
                             }
                         }
                         if self.data.len() > limit {
-                            break Tick::Error(self.data_overflow());
+                            match self.data_overflow() {
+                                Some(t) => break t,
+                                None => continue,
+                            }
                         }
                         if let Some(t) = self.checkpoint(budget) {
                             break t;
@@ -679,10 +705,13 @@ impl Vm {
             }
             until_check = until_check.saturating_sub(1);
             if let Err(e) = self.step() {
-                break Tick::Error(self.fail(e));
-            }
-            if self.data.len() > self.m.limits.data_stack {
-                break Tick::Error(self.data_overflow());
+                if let Some(t) = self.raise(e) {
+                    break t;
+                }
+            } else if self.data.len() > self.m.limits.data_stack {
+                if let Some(t) = self.data_overflow() {
+                    break t;
+                }
             }
             if self.m.attention {
                 if let Some(t) = self.after_word() {
@@ -699,12 +728,68 @@ impl Vm {
     }
 
     /// The data-stack limit of §5.4 was passed: an error, with the stack cut back to the limit.
-    fn data_overflow(&mut self) -> RuntimeError {
+    fn data_overflow(&mut self) -> Option<Tick> {
         // Found after inline ops: locate it at the nearest frame, not at a stale op.
         self.cur_frame = usize::MAX - 1;
         let limit = self.m.limits.data_stack;
         self.data.truncate(limit);
-        self.fail(RuntimeError::new(format!("data stack overflow (more than {limit} values)")))
+        self.raise(RuntimeError::new(format!("data stack overflow (more than {limit} values)")))
+    }
+
+    /// A runtime error: the innermost `catch` frame takes it (its saved data stack comes back,
+    /// with the message on top, and the tick goes on: `None`), else the machine pauses (§5.1).
+    fn raise(&mut self, e: RuntimeError) -> Option<Tick> {
+        let Some(i) = self.frames.iter().rposition(|f| matches!(f, Frame::Catch { .. })) else {
+            return Some(Tick::Error(self.fail(e)));
+        };
+        if let Some(Frame::Catch { saved, .. }) = self.frames.drain(i..).next() {
+            self.data = saved.into_vec();
+        }
+        self.held = None;
+        self.cur_frame = usize::MAX - 1;
+        self.data.push(Value::str(e.message.clone()));
+        None
+    }
+
+    /// `expectArgs` and `wordError`: the innermost compound that a symbol called (the word being
+    /// defined) fails as a whole. Its frame and those above it go, and the error is placed where
+    /// the word was called, so the stacks look as they would after a failing builtin.
+    fn fail_as_word(&mut self, w: &'static Spelling, failure: WordFailure) -> RuntimeError {
+        let held = if self.cur_frame == usize::MAX { self.held.take() } else { None };
+        let n = self.frames.len();
+        // The chain, innermost first: the running frame the tail rule removed, then the stack.
+        let chain: Vec<(Option<usize>, &Frame)> = held
+            .iter()
+            .map(|f| (None, f))
+            .chain(self.frames.iter().enumerate().rev().map(|(i, f)| (Some(i), f)))
+            .collect();
+        let target = chain.iter().enumerate().find_map(|(k, (idx, f))| match f {
+            Frame::Code { label: Some(s), site, .. } => {
+                let called_at = site.clone().or_else(|| {
+                    let below = chain.get(k + 1)?.1;
+                    match below.code() {
+                        Some((comp, ip, _)) => {
+                            let ch = comp.chunk.get()?;
+                            Some(Location { source: ch.source.clone()?, span: ch.span((ip as usize).checked_sub(1)?)? })
+                        }
+                        None => frame_site(below),
+                    }
+                });
+                Some((*idx, *s, called_at))
+            }
+            _ => None,
+        });
+        drop(chain);
+        let Some((idx, name, called_at)) = target else {
+            self.held = held;
+            return RuntimeError::new(failure.message(w.name));
+        };
+        drop(held);
+        self.frames.truncate(idx.unwrap_or(n));
+        self.cur_frame = usize::MAX - 1;
+        let mut e = RuntimeError::new(failure.message(symbol_name(name)));
+        e.location = called_at;
+        e
     }
 
     /// After a word: the flag checks of §4.5 and the budget; `Some` ends the tick.
@@ -787,15 +872,7 @@ impl Vm {
                     return at;
                 }
             }
-            match f {
-                Frame::Code { .. } => None,
-                Frame::Replicate { site, .. }
-                | Frame::While { site, .. }
-                | Frame::Map { site, .. }
-                | Frame::Filter { site, .. }
-                | Frame::Pending { site, .. } => site.clone(),
-                Frame::Time { .. } => None,
-            }
+            frame_site(f)
         };
         let cur = if self.cur_frame == usize::MAX { self.held.as_ref() } else { self.frames.get(self.cur_frame) };
         if let Some(l) = cur.and_then(|f| loc(f, Some(self.cur_ip))) {
@@ -997,6 +1074,12 @@ impl Vm {
                 self.cur_frame = usize::MAX;
                 self.run_word(word)
             }
+            Frame::Catch { .. } => {
+                // The protected value finished without an error.
+                self.frames.pop();
+                self.data.push(Value::Int(0));
+                Ok(())
+            }
             Frame::Code { .. } | Frame::While { .. } => Ok(()),
         }
     }
@@ -1153,6 +1236,7 @@ impl Vm {
                 self.m.end_tick(None);
                 Ok(None)
             }
+            Effect::FailAsWord(f) => Err(self.fail_as_word(w, f)),
         }
     }
 
@@ -1194,6 +1278,11 @@ impl Vm {
                 return self.execute(x, None);
             }
             Control::Call(comp) => return self.call(comp, None),
+            Control::Catch(x) => {
+                let saved = self.data.clone().into_boxed_slice();
+                self.frames.push(Frame::Catch { saved, site });
+                return self.execute(x, None);
+            }
         }
         Ok(())
     }
@@ -1396,9 +1485,24 @@ impl Vm {
                     }
                     out.push(Value::Word(word));
                 }
+                // What is left of a `catch` once its value finishes: pushing the `0`.
+                Frame::Catch { .. } => out.push(Value::Int(0)),
             }
         }
         out
+    }
+}
+
+/// Where a native loop frame was started (code frames locate themselves by their ops).
+fn frame_site(f: &Frame) -> Option<Location> {
+    match f {
+        Frame::Replicate { site, .. }
+        | Frame::While { site, .. }
+        | Frame::Map { site, .. }
+        | Frame::Filter { site, .. }
+        | Frame::Pending { site, .. }
+        | Frame::Catch { site, .. } => site.clone(),
+        Frame::Code { .. } | Frame::Time { .. } => None,
     }
 }
 

@@ -210,6 +210,11 @@ fn run_word(
                     items
                 }
                 Control::Insert(items) => items,
+                // A thread step is one element of code, with no frame to return to: the error
+                // a `catch` would need to see happens in a later step.
+                Control::Catch(_) => {
+                    return Err(RuntimeError::new("`catch` cannot run inside a thread; catch the `slip` instead"))
+                }
             };
             insert_front(c, items);
         }
@@ -231,6 +236,8 @@ fn run_word(
             let _ = writeln!(m.out, "{report}");
         }
         Effect::Yield => m.end_tick(None),
+        // A compound's elements are spliced into C, so no frame remembers which word is running.
+        Effect::FailAsWord(f) => return Err(RuntimeError::new(f.message(w.name))),
     }
     Ok(None)
 }

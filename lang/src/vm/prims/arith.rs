@@ -17,7 +17,7 @@ pub(crate) const PRIMS: &[Prim] = &[
         FastOp::Add,
     ),
     fast("-", &["minus"], "( a b -- r )", "a minus b (Int if both are Ints)", sub, FastOp::Sub),
-    fast("*", &["times"], "( a b -- r )", "a times b (Int if both are Ints)", mul, FastOp::Mul),
+    fast("*", &[], "( a b -- r )", "a times b (Int if both are Ints)", mul, FastOp::Mul),
     p("/", &["divide"], "( a b -- d )", "a divided by b, always a Double (IEEE rules: 1 0 / is inf)", div),
     p(
         "%",

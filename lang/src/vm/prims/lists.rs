@@ -31,6 +31,14 @@ pub(crate) const PRIMS: &[Prim] = &[
         Ok(())
     }),
     p("]", &["cSB"], "( [ x1 … xn -- L )", "collects the values above the topmost `[` marker into a list", close),
+    p(
+        "sortByKeys",
+        &[],
+        "( L keys -- L' )",
+        "the elements of L ordered by the key at the same index of keys (all numbers or all strings, \
+         compared as `cmp` does); stable",
+        sort_by_keys,
+    ),
 ];
 
 /// Builds a list value, enforcing the length and nesting limits of §5.4.
@@ -85,6 +93,40 @@ fn get(ctx: &mut Ctx) -> Result<(), RuntimeError> {
     };
     ctx.drop_args(2);
     ctx.push(x);
+    Ok(())
+}
+
+fn sort_by_keys(ctx: &mut Ctx) -> Result<(), RuntimeError> {
+    let (l, keys) = ctx.check(2, "two lists", |a| Some((a[0].as_list()?.clone(), a[1].as_list()?.clone())))?;
+    if l.elems.len() != keys.elems.len() {
+        return Err(ctx.error(format!(
+            "the list and its keys differ in length ({} and {})",
+            l.elems.len(),
+            keys.elems.len()
+        )));
+    }
+    let all_numbers = keys.elems.iter().all(|k| k.is_number());
+    let all_strings = keys.elems.iter().all(|k| matches!(k, Value::Str(_)));
+    if !all_numbers && !all_strings {
+        let bad = keys.elems.iter().find(|k| !k.is_number() && !matches!(k, Value::Str(_)));
+        let shown = bad.map_or_else(|| "numbers and strings mixed".to_string(), Value::short_repr);
+        return Err(ctx.error(format!("keys must be all numbers or all strings, found {shown}")));
+    }
+    if all_numbers && keys.elems.iter().any(|k| k.as_f64().is_some_and(f64::is_nan)) {
+        return Err(ctx.error("cannot order nan"));
+    }
+    let mut order: Vec<usize> = (0..l.elems.len()).collect();
+    // Every pair is comparable now (numbers without NaN, or strings); `sort_by` is stable.
+    order.sort_by(|&a, &b| {
+        let (ka, kb) = (&keys.elems[a], &keys.elems[b]);
+        match (ka, kb) {
+            (Value::Str(x), Value::Str(y)) => x.as_bytes().cmp(y.as_bytes()),
+            _ => crate::value::num_cmp(ka, kb).unwrap_or(std::cmp::Ordering::Equal),
+        }
+    });
+    let sorted: Vec<Value> = order.into_iter().map(|i| l.elems[i].clone()).collect();
+    ctx.drop_args(2);
+    ctx.push(Value::compound(sorted));
     Ok(())
 }
 

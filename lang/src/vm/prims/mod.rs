@@ -7,9 +7,11 @@ mod compare;
 mod control;
 mod files;
 mod flow;
+mod library;
 mod lists;
 mod poses;
 mod stack;
+mod strings;
 mod vars;
 
 use crate::bytecode::FastOp;
@@ -26,9 +28,11 @@ pub(crate) fn all() -> impl Iterator<Item = &'static Prim> {
         vars::PRIMS,
         control::PRIMS,
         lists::PRIMS,
+        strings::PRIMS,
         flow::PRIMS,
         files::PRIMS,
         poses::PRIMS,
+        library::PRIMS,
     ]
     .into_iter()
     .flatten()

@@ -12,6 +12,13 @@ pub(crate) const PRIMS: &[Prim] = &[
     fast("swap", &[], "( a b -- b a )", "exchanges the top two values", swap, FastOp::Swap),
     fast("over", &[], "( a b -- a b a )", "copies the second value to the top", over, FastOp::Over),
     p("rot", &[], "( a b c -- b c a )", "moves the third value to the top", rot),
+    p(
+        "pick",
+        &[],
+        "( xn … x0 n -- xn … x0 xn )",
+        "copies the value n places below the top (counted after n is popped: `0 pick` is `dup`)",
+        pick,
+    ),
     p("depth", &[], "( -- i )", "how many values were on the stack", depth),
     p("dsr", &[], "( … i -- … )", "pushes 0s until the stack holds at least i values (counted after i is popped)", dsr),
     p("clearData", &["clearDataStack"], "( … -- )", "empties the data stack", |c| {
@@ -84,5 +91,20 @@ fn dsr(ctx: &mut Ctx) -> Result<(), RuntimeError> {
     while (ctx.depth() as i64) < i {
         ctx.push(Value::Int(0));
     }
+    Ok(())
+}
+
+fn pick(ctx: &mut Ctx) -> Result<(), RuntimeError> {
+    let n = ctx.check(1, "an integer", |a| a[0].as_int())?;
+    if n < 0 {
+        return Err(ctx.error(format!("index must not be negative, found {n}")));
+    }
+    let need = (n as usize).saturating_add(2);
+    ctx.need(need)?;
+    let Some(v) = ctx.peek(n as usize + 1).cloned() else {
+        return Err(RuntimeError::internal("pick"));
+    };
+    ctx.drop_args(1);
+    ctx.push(v);
     Ok(())
 }
