@@ -6,6 +6,11 @@ mod common;
 use common::{check, read_rows, run_program, transcript};
 
 fn run_file(file: &str, text: &str) {
+    run_file_with(file, text, |_| {});
+}
+
+/// Runs every row of `text` on a fresh machine prepared by `setup`.
+fn run_file_with(file: &str, text: &str, setup: fn(&mut back_lang::Vm)) {
     let rows = read_rows(text);
     let mut failures = vec![];
     let mut sections: Vec<(String, String)> = vec![];
@@ -13,7 +18,7 @@ fn run_file(file: &str, text: &str) {
         if kind != "prog" {
             continue;
         }
-        let got = run_program(&prog, |_| {});
+        let got = run_program(&prog, setup);
         if let Err(e) = check(&want, &got) {
             failures.push(format!("[{section}] {prog}\n   want: {want}\n   {e}"));
         }
@@ -38,4 +43,15 @@ fn spec_conformance_examples() {
 #[test]
 fn extra_cases() {
     run_file("extra", include_str!("conformance/extra_rows.txt"));
+}
+
+/// The standard library's behaviour as the machine sees it: errors as the word, `catch`, the
+/// checking words (its word-by-word tests are Back files, `stdlib/tests/*.back`).
+#[test]
+fn stdlib_cases() {
+    run_file_with("stdlib", include_str!("conformance/stdlib_rows.txt"), |vm| {
+        if let Err(e) = back_stdlib::install(vm) {
+            panic!("the library does not load: {}", e.render());
+        }
+    });
 }

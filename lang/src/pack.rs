@@ -272,8 +272,12 @@ pub(crate) enum Effect {
     ClearCallStack,
     PrintStacks,
     Yield,
-    /// The word whose body is running fails as a whole (`expectArgs`, `wordError`).
-    FailAsWord(WordFailure),
+    /// The word whose body is running fails as a whole (`expectArgs`, `wordError`); `arg` is
+    /// what the asking native popped, put back if no word is running (the restore rule).
+    FailAsWord {
+        failure: WordFailure,
+        arg: Value,
+    },
 }
 
 /// Why a word written in Back fails, worded once its name is known: the innermost compound

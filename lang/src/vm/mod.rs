@@ -185,6 +185,9 @@ pub(crate) enum Frame {
         top: bool,
         /// An `accumulate`: its display repeats X(f) (§7.3).
         fold: bool,
+        /// `label` is not a call by name but the word whose body goes on here after a tail call
+        /// (an `ift` branch at the end of a word): traces leave it out; `wordError` blames it.
+        inherited: bool,
     },
     Replicate {
         x: Value,
@@ -412,7 +415,16 @@ impl Vm {
         if comp.elems.is_empty() {
             return Ok(());
         }
-        self.frames.push(Frame::Code { comp, ip: 0, repeat: 0, label: None, site: None, top: true, fold: false });
+        self.frames.push(Frame::Code {
+            comp,
+            ip: 0,
+            repeat: 0,
+            label: None,
+            site: None,
+            top: true,
+            fold: false,
+            inherited: false,
+        });
         Ok(())
     }
 
@@ -424,7 +436,16 @@ impl Vm {
             return;
         }
         compiled(&self.builtins, &comp);
-        self.frames.push(Frame::Code { comp, ip: 0, repeat: 0, label: None, site: None, top: true, fold: false });
+        self.frames.push(Frame::Code {
+            comp,
+            ip: 0,
+            repeat: 0,
+            label: None,
+            site: None,
+            top: true,
+            fold: false,
+            inherited: false,
+        });
     }
 
     /// Submits every program waiting in this machine's mailbox (§8), under `<from SENDER>`.
@@ -669,12 +690,19 @@ impl Vm {
                                 }),
                                 None => None,
                             };
-                            if let Frame::Code { comp, ip, repeat, label: l, site: st, top: t, fold } =
+                            if let Frame::Code { comp, ip, repeat, label: l, site: st, top: t, fold, inherited } =
                                 &mut self.frames[top]
                             {
                                 *comp = callee;
-                                (*ip, *repeat, *l, *t, *fold) = (0, 0, label, false, false);
-                                *st = site;
+                                (*ip, *repeat, *t, *fold) = (0, 0, false, false);
+                                if label.is_some() {
+                                    (*l, *st, *inherited) = (label, site, false);
+                                } else if l.is_some() {
+                                    // The word goes on in its last element's callee.
+                                    *inherited = true;
+                                } else {
+                                    *st = None;
+                                }
                             }
                         } else {
                             let frame = Frame::Code {
@@ -685,6 +713,7 @@ impl Vm {
                                 site: None,
                                 top: false,
                                 fold: false,
+                                inherited: false,
                             };
                             self.frames[top].set_ip(next as u32);
                             self.frames[top].set_loop_state(in_body, repeat_left);
@@ -754,7 +783,7 @@ impl Vm {
     /// `expectArgs` and `wordError`: the innermost compound that a symbol called (the word being
     /// defined) fails as a whole. Its frame and those above it go, and the error is placed where
     /// the word was called, so the stacks look as they would after a failing builtin.
-    fn fail_as_word(&mut self, w: &'static Spelling, failure: WordFailure) -> RuntimeError {
+    fn fail_as_word(&mut self, w: &'static Spelling, failure: WordFailure, arg: Value) -> RuntimeError {
         let held = if self.cur_frame == usize::MAX { self.held.take() } else { None };
         let n = self.frames.len();
         // The chain, innermost first: the running frame the tail rule removed, then the stack.
@@ -781,7 +810,9 @@ impl Vm {
         });
         drop(chain);
         let Some((idx, name, called_at)) = target else {
+            // No word is running: the asking native itself fails, as any builtin would.
             self.held = held;
+            self.data.push(arg);
             return RuntimeError::new(failure.message(w.name));
         };
         drop(held);
@@ -839,7 +870,9 @@ impl Vm {
         let cur = if self.cur_frame == usize::MAX { held.as_ref() } else { None };
         let chain: Vec<&Frame> = cur.into_iter().chain(self.frames.iter().rev()).collect();
         for (k, f) in chain.iter().enumerate() {
-            if let Frame::Code { label, site, top: false, .. } = f {
+            if let Frame::Code { label, site, top: false, inherited, .. } = f {
+                // An inherited label marks a tail call's callee: it shows as `(compound)`.
+                let (label, site) = if *inherited { (&None, &None) } else { (label, site) };
                 // A call that was not a tail call: its site is the caller's current op.
                 let called_at = site.clone().or_else(|| {
                     let (comp, ip, _) = chain.get(k + 1)?.code()?;
@@ -1096,9 +1129,15 @@ impl Vm {
             )));
         }
         compiled(&self.builtins, &c);
-        // Only a tail call (its caller already gone) keeps the site; see `fail`.
-        let site = if label.is_some() && self.cur_frame == usize::MAX { self.current_location() } else { None };
-        self.frames.push(Frame::Code { comp: c, ip: 0, repeat: 0, label, site, top: false, fold: false });
+        // Only a tail call (its caller already gone) keeps the site; see `fail`. An unnamed
+        // tail call inherits the name of the word whose frame it replaces.
+        let tail = self.cur_frame == usize::MAX;
+        let (label, site, inherited) = match (label, &self.held) {
+            (Some(_), _) if tail => (label, self.current_location(), false),
+            (None, Some(Frame::Code { label: Some(l), site, .. })) if tail => (Some(*l), site.clone(), true),
+            _ => (label, None, false),
+        };
+        self.frames.push(Frame::Code { comp: c, ip: 0, repeat: 0, label, site, top: false, fold: false, inherited });
         Ok(())
     }
 
@@ -1236,7 +1275,7 @@ impl Vm {
                 self.m.end_tick(None);
                 Ok(None)
             }
-            Effect::FailAsWord(f) => Err(self.fail_as_word(w, f)),
+            Effect::FailAsWord { failure, arg } => Err(self.fail_as_word(w, failure, arg)),
         }
     }
 
@@ -1298,7 +1337,16 @@ impl Vm {
             Value::Compound(c) => {
                 compiled(&self.builtins, &c);
                 let repeat = (n - 1) as u64;
-                self.frames.push(Frame::Code { comp: c, ip: 0, repeat, label: None, site: None, top: false, fold });
+                self.frames.push(Frame::Code {
+                    comp: c,
+                    ip: 0,
+                    repeat,
+                    label: None,
+                    site: None,
+                    top: false,
+                    fold,
+                    inherited: false,
+                });
             }
             x => self.frames.push(Frame::Replicate { x, left: n, site }),
         }

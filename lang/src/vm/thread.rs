@@ -237,7 +237,10 @@ fn run_word(
         }
         Effect::Yield => m.end_tick(None),
         // A compound's elements are spliced into C, so no frame remembers which word is running.
-        Effect::FailAsWord(f) => return Err(RuntimeError::new(f.message(w.name))),
+        Effect::FailAsWord { failure, arg } => {
+            d.push(arg);
+            return Err(RuntimeError::new(failure.message(w.name)));
+        }
     }
     Ok(None)
 }

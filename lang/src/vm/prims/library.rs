@@ -32,7 +32,8 @@ pub(crate) const PRIMS: &[Prim] = &[
         "the running word fails with the message `` `WORD` s ``, reported where it was called",
         |c| {
             let s = c.pop_string()?;
-            c.set_effect(Effect::FailAsWord(WordFailure::Message(s.to_string())));
+            let failure = WordFailure::Message(s.to_string());
+            c.set_effect(Effect::FailAsWord { failure, arg: Value::Str(s) });
             Ok(())
         },
     ),
@@ -127,10 +128,11 @@ fn expect_args(ctx: &mut Ctx) -> Result<(), RuntimeError> {
         kinds.push(k);
     }
     ctx.drop_args(1);
+    let arg = Value::Compound(spec.clone());
     let n = kinds.len();
     let depth = ctx.depth();
     if depth < n {
-        ctx.set_effect(Effect::FailAsWord(WordFailure::Underflow { need: n, found: depth }));
+        ctx.set_effect(Effect::FailAsWord { failure: WordFailure::Underflow { need: n, found: depth }, arg });
         return Ok(());
     }
     let args = &ctx.stack()[depth - n..];
@@ -139,7 +141,7 @@ fn expect_args(ctx: &mut Ctx) -> Result<(), RuntimeError> {
     }
     let found: Vec<String> = args.iter().map(Value::short_repr).collect();
     let failure = WordFailure::Type { desc: describe(&kinds), found: list_and(&found) };
-    ctx.set_effect(Effect::FailAsWord(failure));
+    ctx.set_effect(Effect::FailAsWord { failure, arg });
     Ok(())
 }
 
