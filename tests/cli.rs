@@ -170,3 +170,12 @@ fn the_rendering_example_of_spec_5_3() {
     );
     assert_eq!(o.status.code(), Some(1));
 }
+
+#[test]
+fn the_standard_library_is_loaded_unless_no_stdlib() {
+    let o = back(&["--stack", "-e", "( 3 1 2 ) sort"]);
+    assert_eq!(text(&o.stdout), "( 1 2 3 )\n");
+    let o = back(&["--no-stdlib", "-e", "( 3 1 2 ) sort"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(text(&o.stderr).starts_with("error: unknown word `sort`"), "{}", text(&o.stderr));
+}
