@@ -73,10 +73,17 @@ pub fn check_limits(v: &Value, limits: &Limits, seen: &mut HashSet<usize>) {
 /// The fuzz target's run: up to three submissions split at the byte 0x01, each ticked at most
 /// `TICKS` times with a budget of `BUDGET` words.
 pub fn run(builtins: &Arc<Builtins>, data: &[u8]) {
+    run_prepared(builtins, data, |_| {});
+}
+
+/// [`run`] on a machine that `prepare` set up first (the `run_stdlib` target loads the library).
+#[allow(dead_code)]
+pub fn run_prepared(builtins: &Arc<Builtins>, data: &[u8], prepare: impl FnOnce(&mut Vm)) {
     if !allowed(data) {
         return;
     }
     let mut vm = Vm::new(builtins.clone(), "fuzz");
+    prepare(&mut vm);
     vm.set_output(Box::new(std::io::sink()));
     let clock = ManualClock::default();
     vm.set_clock(Box::new(clock.clone()));
