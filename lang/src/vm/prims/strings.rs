@@ -99,7 +99,11 @@ fn split(ctx: &mut Ctx) -> Result<(), RuntimeError> {
 fn to_number(ctx: &mut Ctx) -> Result<(), RuntimeError> {
     let s = ctx.check(1, "a string", |a| a[0].as_str().map(str::to_string))?;
     let Ok(Some(n)) = parse_number(s.trim()) else {
-        return Err(ctx.error(format!("cannot read {} as a number", Value::str(s).short_repr())));
+        return Err(RuntimeError::new(format!(
+            "`{}` cannot read {} as a number",
+            ctx.word_name(),
+            Value::str(s).short_repr()
+        )));
     };
     ctx.drop_args(1);
     ctx.push(n);
