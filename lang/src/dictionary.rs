@@ -104,6 +104,7 @@ pub(crate) struct CoreWords {
     pub minus: &'static Spelling,
     pub plus: &'static Spelling,
     pub times: &'static Spelling,
+    pub end_catch: &'static Spelling,
 }
 
 /// The builtin table shared by every machine of a process; fixed before any code is compiled.

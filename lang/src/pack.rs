@@ -162,6 +162,7 @@ impl Registry {
             minus: get("-")?,
             plus: get("+")?,
             times: get("*")?,
+            end_catch: get("endCatch")?,
         };
         Ok(Arc::new(Builtins { words: self.words, by_name: self.by_name, sources: self.sources, core }))
     }

@@ -20,6 +20,7 @@ pub const CORE_PRIMITIVES: &[&str] = &[
     "pick",
     "kindOf",
     "catch",
+    "endCatch",
     "expectArgs",
     "wordError",
 ];

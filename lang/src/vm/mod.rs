@@ -1533,8 +1533,10 @@ impl Vm {
                     }
                     out.push(Value::Word(word));
                 }
-                // What is left of a `catch` once its value finishes: pushing the `0`.
-                Frame::Catch { .. } => out.push(Value::Int(0)),
+                // A `catch` in its §7.3 form: the marker that drops the saved stack, pushes 0.
+                Frame::Catch { saved, .. } => {
+                    out.extend([Value::Word(core.quote), Value::compound(saved.to_vec()), Value::Word(core.end_catch)])
+                }
             }
         }
         out

@@ -31,7 +31,22 @@ pub(crate) fn step(m: &mut Machine, b: &Builtins, t: &Rc<Thread>, depth: u32) ->
     let Some(x) = c.pop_front() else {
         return Ok(Thread { data: d, code: c });
     };
-    match run_item(m, b, x, &mut d, &mut c, depth) {
+    let ran = run_item(m, b, x, &mut d, &mut c, depth);
+    // A step that fails inside a `catch` goes on after the catch's marker, with the data the
+    // thread had when the catch began and the message on top.
+    let ran = match ran {
+        Err(e) => match catch_marker(&c, b) {
+            Some((saved, after)) => {
+                d = saved.elems.clone();
+                d.push(Value::str(e.message.clone()));
+                c.drain(..after);
+                Ok(())
+            }
+            None => Err(e),
+        },
+        ok => ok,
+    };
+    match ran {
         Ok(()) => {
             let nt = Thread { data: d, code: c };
             // A step can wrap a value one level deeper (`' t deref`): keep the nesting limit.
@@ -210,10 +225,13 @@ fn run_word(
                     items
                 }
                 Control::Insert(items) => items,
-                // A thread step is one element of code, with no frame to return to: the error
-                // a `catch` would need to see happens in a later step.
-                Control::Catch(_) => {
-                    return Err(RuntimeError::new("`catch` cannot run inside a thread; catch the `slip` instead"))
+                // The error a `catch` protects against comes in a later step, which finds
+                // this marker in C (`step`).
+                Control::Catch(x) => {
+                    let mut items = vec![];
+                    push_x(&mut items, &x);
+                    items.extend([Value::Word(core.quote), Value::compound(d.clone()), Value::Word(core.end_catch)]);
+                    items
                 }
             };
             insert_front(c, items);
@@ -243,6 +261,17 @@ fn run_word(
         }
     }
     Ok(None)
+}
+
+/// The innermost `catch` marker `' SAVED endCatch` in C: SAVED and the index just past it.
+fn catch_marker(c: &VecDeque<Value>, b: &Builtins) -> Option<(Rc<crate::value::Compound>, usize)> {
+    let end = b.core.end_catch.word;
+    (2..c.len()).find_map(|i| match (&c[i - 2], &c[i - 1], &c[i]) {
+        (Value::Word(q), Value::Compound(saved), Value::Word(w)) if q.word == b.core.quote.word && w.word == end => {
+            Some((saved.clone(), i + 1))
+        }
+        _ => None,
+    })
 }
 
 /// X(v) of §7.3: the elements of a compound, or the value itself.

@@ -17,6 +17,18 @@ pub(crate) const PRIMS: &[Prim] = &[
         catch,
     ),
     p(
+        "endCatch",
+        &[],
+        "( saved -- 0 )",
+        "where a `catch` ends in its §7.3 form (`' SAVED endCatch`, SAVED the data stack as it was): \
+         the protected value finished, so it drops SAVED and pushes 0",
+        |c| {
+            c.pop_list()?;
+            c.push_int(0);
+            Ok(())
+        },
+    ),
+    p(
         "expectArgs",
         &[],
         "( kinds -- )",
@@ -51,6 +63,8 @@ pub(crate) const PRIMS: &[Prim] = &[
     ),
 ];
 
+/// Inside a thread, `catch` becomes X(x) ' SAVED endCatch at the front of the code: a later
+/// step that fails finds the marker there and the thread goes on after it (see `thread::step`).
 fn catch(ctx: &mut Ctx) -> Result<(), RuntimeError> {
     let x = ctx.pop()?;
     ctx.control(Control::Catch(x));
