@@ -66,7 +66,9 @@ pub fn reference_markdown() -> String {
         "# Standard library words\n\nGenerated from the help texts of the library by \
          `BACK_BLESS=1 cargo test -p back-stdlib --test words_doc`; do not edit by hand. \
          Every word is loaded into every machine (`back --no-stdlib` starts without them); \
-         `( WORD ) help` prints the same text.\n",
+         `( WORD ) help` prints the same text. Every word checks its arguments first: too few \
+         values, or a value of the wrong kind, is an error that names the word, points at the place \
+         it was called and leaves the stack as it was.\n",
     );
     for (file, words) in stdlib_words() {
         out.push_str(&format!("\n## `{file}`\n\n| word | effect | meaning |\n|---|---|---|\n"));
