@@ -2,10 +2,11 @@
 //! failing as that word, and asking a value's kind.
 
 use super::p;
-use crate::dictionary::symbol_name;
+use crate::dictionary::{intern, SymbolId};
 use crate::error::RuntimeError;
 use crate::pack::{list_and, Control, Ctx, Effect, Prim, WordFailure};
 use crate::value::Value;
+use std::sync::OnceLock;
 
 pub(crate) const PRIMS: &[Prim] = &[
     p(
@@ -126,36 +127,43 @@ fn describe(kinds: &[&Kind]) -> String {
     list_and(&parts)
 }
 
+/// The interned names of [`KINDS`], so a kind list is read without touching the interner.
+fn kind_ids() -> &'static [SymbolId] {
+    static IDS: OnceLock<Vec<SymbolId>> = OnceLock::new();
+    IDS.get_or_init(|| KINDS.iter().map(|k| intern(k.name)).collect())
+}
+
+fn kind_of(e: &Value) -> Option<&'static Kind> {
+    match e {
+        Value::Symbol(s) => kind_ids().iter().position(|id| id == s).and_then(|i| KINDS.get(i)),
+        Value::Str(s) => KINDS.iter().find(|k| k.name == s.as_str()),
+        _ => None,
+    }
+}
+
+/// Runs at the start of most library words, so the passing case allocates nothing.
 fn expect_args(ctx: &mut Ctx) -> Result<(), RuntimeError> {
     let spec = ctx.check(1, "a list of kinds", |a| a[0].as_list().cloned())?;
-    let mut kinds: Vec<&Kind> = Vec::with_capacity(spec.elems.len());
-    for e in &spec.elems {
-        let name = match e {
-            Value::Symbol(s) => symbol_name(*s),
-            Value::Str(s) => s.as_str(),
-            _ => "",
-        };
-        let Some(k) = KINDS.iter().find(|k| k.name == name) else {
-            let known: Vec<String> = KINDS.iter().map(|k| k.name.to_string()).collect();
-            return Err(ctx.error(format!("unknown kind {} (the kinds are {})", e.short_repr(), known.join(" "))));
-        };
-        kinds.push(k);
+    if let Some(bad) = spec.elems.iter().find(|e| kind_of(e).is_none()) {
+        let known: Vec<&str> = KINDS.iter().map(|k| k.name).collect();
+        return Err(ctx.error(format!("unknown kind {} (the kinds are {})", bad.short_repr(), known.join(" "))));
     }
     ctx.drop_args(1);
-    let arg = Value::Compound(spec.clone());
-    let n = kinds.len();
+    let n = spec.elems.len();
     let depth = ctx.depth();
     if depth < n {
-        ctx.set_effect(Effect::FailAsWord { failure: WordFailure::Underflow { need: n, found: depth }, arg });
+        let failure = WordFailure::Underflow { need: n, found: depth };
+        ctx.set_effect(Effect::FailAsWord { failure, arg: Value::Compound(spec) });
         return Ok(());
     }
     let args = &ctx.stack()[depth - n..];
-    if kinds.iter().zip(args).all(|(k, v)| (k.test)(v)) {
+    if spec.elems.iter().zip(args).all(|(e, v)| kind_of(e).is_some_and(|k| (k.test)(v))) {
         return Ok(());
     }
+    let kinds: Vec<&Kind> = spec.elems.iter().filter_map(kind_of).collect();
     let found: Vec<String> = args.iter().map(Value::short_repr).collect();
     let failure = WordFailure::Type { desc: describe(&kinds), found: list_and(&found) };
-    ctx.set_effect(Effect::FailAsWord { failure, arg });
+    ctx.set_effect(Effect::FailAsWord { failure, arg: Value::Compound(spec) });
     Ok(())
 }
 
