@@ -1662,18 +1662,34 @@ fn compiled<'c>(builtins: &Builtins, c: &'c Compound) -> &'c crate::bytecode::Ch
 /// The `printStacks` text: `data:` and `call:` lines with each value's repr (cut to a short
 /// prefix when it would pass `limit` bytes).
 pub fn stacks_report<'a>(data: &[Value], call: impl IntoIterator<Item = &'a Value>, limit: usize) -> String {
-    let show = |v: &Value| v.repr_within(limit).unwrap_or_else(|| v.short_repr());
     let mut out = "data:".to_string();
-    for v in data {
-        out.push(' ');
-        out.push_str(&show(v));
-    }
+    append_within(&mut out, data.iter(), limit);
     out.push_str("\ncall:");
-    for v in call {
-        out.push(' ');
-        out.push_str(&show(v));
-    }
+    append_within(&mut out, call.into_iter(), limit);
     out
+}
+
+/// Appends ` R` for each value while the line stays within `limit` bytes; past that, a value
+/// shows as its short repr and the rest as ` …`, so a report never grows with the stack's size
+/// beyond the string limit (§5.4).
+fn append_within<'a>(out: &mut String, values: impl Iterator<Item = &'a Value>, limit: usize) {
+    let start = out.len();
+    let mut full = false;
+    for v in values {
+        if full {
+            out.push_str(" …");
+            return;
+        }
+        let room = (start + limit).saturating_sub(out.len());
+        out.push(' ');
+        match v.repr_within(room) {
+            Some(r) => out.push_str(&r),
+            None => {
+                out.push_str(&v.short_repr());
+                full = true;
+            }
+        }
+    }
 }
 
 /// `unknown word `name``, plus `help: did you mean `x`?` for a close match among builtins and variables.
@@ -1722,5 +1738,20 @@ mod layout {
     #[test]
     fn a_frame_is_at_most_48_bytes() {
         assert!(std::mem::size_of::<super::Frame>() <= 48, "{}", std::mem::size_of::<super::Frame>());
+    }
+}
+
+#[cfg(test)]
+mod report {
+    use super::{stacks_report, Value};
+
+    #[test]
+    fn a_stack_report_stops_at_the_string_limit() {
+        let data: Vec<Value> = (0..1000).map(Value::Int).collect();
+        let call = [Value::str("x".repeat(50))];
+        let r = stacks_report(&data, &call, 20);
+        assert_eq!(r, "data: 0 1 2 3 4 5 6 7 8 9 10 …\ncall: \"xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx\"");
+        let r = stacks_report(&data[..3], &[], 20);
+        assert_eq!(r, "data: 0 1 2\ncall:");
     }
 }

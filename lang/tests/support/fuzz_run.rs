@@ -91,7 +91,9 @@ pub fn run_prepared(builtins: &Arc<Builtins>, data: &[u8], prepare: impl FnOnce(
         call_depth: 2000,
         data_stack: 100_000,
         compound_len: 100_000,
-        string_len: 1 << 20,
+        // Small, so that words whose work grows with their output (`printStacks` in a loop)
+        // stay far inside libFuzzer's per-input timeout.
+        string_len: 1 << 14,
         ..Limits::default()
     });
     vm.set_budget(BUDGET);
