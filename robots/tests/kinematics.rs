@@ -183,3 +183,16 @@ fn solving_is_deterministic_and_poses_round_trip() {
     assert!((back.translation.vector - target.translation.vector).norm() < 1e-15);
     assert!((back.rotation.angle_to(&target.rotation)) < 1e-12);
 }
+
+#[test]
+fn the_pr2_head_sits_on_the_torso_lift_link() {
+    for lift in [pr2::TORSO_LIFT_RANGE.0, 0.2] {
+        // The arm chains start at torso_lift_link; the pan joint is (−0.01707, 0, 0.38145) above it.
+        let torso = pr2::arm_chain(Side::Left, lift).mount.translation.vector;
+        let axis = Vector3::from(pr2::head_pan_axis(lift));
+        assert!((torso + Vector3::new(-0.01707, 0.0, 0.38145) - axis).norm() < 1e-12, "lift {lift}");
+    }
+    let (pan, tilt) =
+        back_robots::kinematics::look_at(&Vector3::from(baxter::HEAD_PAN_AXIS), &Vector3::new(0.6, 0.3, -0.1));
+    assert!(pan > 0.0 && pan < baxter::HEAD_PAN_LIMITS.1 && tilt > 0.0, "a point on the left of the table");
+}

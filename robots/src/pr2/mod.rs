@@ -4,3 +4,9 @@
 mod arm;
 
 pub use arm::{arm_chain, NEUTRAL, TORSO_LIFT_RANGE};
+
+/// The head's pan axis in `base_link` with the torso lifted by `lift` (§7.7):
+/// `torso_lift_link` (−0.05, 0, 0.739675 + lift) plus (−0.01707, 0, 0.38145).
+pub fn head_pan_axis(lift: f64) -> [f64; 3] {
+    [-0.06707, 0.0, 1.121125 + lift]
+}
