@@ -488,3 +488,28 @@ fn a_bracketed_paste_of_several_lines_is_one_entry() {
     r.prompt();
     r.ctrl_d_exits_0();
 }
+
+// The standard library in the REPL ---------------------------------------------------------------
+
+#[test]
+fn library_words_are_there_with_help_and_completion() {
+    let home = Home::new("stdlib");
+    let mut r = Repl::start(&home.0);
+    r.line("( sortBy ) help");
+    r.expect_line_start("sortBy: ( l key -- l' ) ");
+    r.stack("");
+    r.prompt();
+    // `flatt` only completes to the library's `flatten`.
+    r.keys("( ( 1 2 ) 3 ) flatt\t");
+    r.expect("flatten");
+    r.line("");
+    r.stack("( 1 2 3 )");
+    r.prompt();
+    // A library word fails where it was called, with the stack as it was.
+    r.line("clearData 5 reverse");
+    r.expect_line_start("error: `reverse` expected a list, found 5");
+    r.expect_line_start(" --> <repl");
+    r.stack("5");
+    r.prompt();
+    r.ctrl_d_exits_0();
+}
