@@ -1680,14 +1680,13 @@ fn append_within<'a>(out: &mut String, values: impl Iterator<Item = &'a Value>, 
             out.push_str(" …");
             return;
         }
-        let room = (start + limit).saturating_sub(out.len());
         out.push(' ');
-        match v.repr_within(room) {
-            Some(r) => out.push_str(&r),
-            None => {
-                out.push_str(&v.short_repr());
-                full = true;
-            }
+        // Written in place (no String per value); a value that does not fit is taken back.
+        let before = out.len();
+        if !v.write_repr_capped(out, start + limit) {
+            out.truncate(before);
+            out.push_str(&v.short_repr());
+            full = true;
         }
     }
 }

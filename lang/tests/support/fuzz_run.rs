@@ -93,7 +93,7 @@ pub fn run_prepared(builtins: &Arc<Builtins>, data: &[u8], prepare: impl FnOnce(
         compound_len: 100_000,
         // Small, so that words whose work grows with their output (`printStacks` in a loop)
         // stay far inside libFuzzer's per-input timeout.
-        string_len: 1 << 14,
+        string_len: 1 << 12,
         ..Limits::default()
     });
     vm.set_budget(BUDGET);
