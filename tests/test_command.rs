@@ -27,7 +27,7 @@ fn one_line_per_test_and_the_count_last() {
     let o = back_test(&["tests/fixtures/back_test"], &repo());
     assert_eq!(o.status.code(), Some(1), "a failure makes the exit status 1");
     let out = text(&o.stdout);
-    assert_eq!(out.lines().last(), Some("7 passed, 5 failed"));
+    assert_eq!(out.lines().last(), Some("7 passed, 6 failed"));
     insta::assert_snapshot!("back_test_fixture", out);
 }
 

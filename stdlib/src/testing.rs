@@ -69,7 +69,20 @@ impl Failure {
     fn from_error(e: &Error) -> Failure {
         let (message, location) = match e {
             Error::Compile(c) => (format!("syntax error: {}", c.message), Some(c.location.short())),
-            Error::Runtime(r) => (r.message.clone(), r.location.as_ref().map(|l| l.short())),
+            Error::Runtime(r) => (
+                r.message.clone(),
+                r.location.as_ref().map(|l| l.short()).map(|l| {
+                    // An error inside a library word also says where the test called into the library.
+                    if !l.starts_with("<stdlib>") {
+                        return l;
+                    }
+                    let mut callers = r.trace.iter().filter_map(|t| t.called_at.as_ref()).map(|c| c.short());
+                    match callers.find(|c| !c.starts_with("<stdlib>")) {
+                        Some(c) => format!("{l} (called at {c})"),
+                        None => l,
+                    }
+                }),
+            ),
         };
         let message = match location {
             Some(l) => format!("{message} at {l}"),
