@@ -536,16 +536,12 @@ impl Vm {
                                 break Act::Yield;
                             }
                         } else {
-                            match data.last().map(Value::truthy) {
+                            match pop_flag(data) {
                                 Some(true) => {
-                                    data.pop();
                                     (chunk, in_body, i) = (body_chunk, true, 0);
                                     (ops, n_ops) = (&chunk.ops[..], chunk.ops.len());
                                 }
-                                Some(false) => {
-                                    data.pop();
-                                    break Act::LoopEnd;
-                                }
+                                Some(false) => break Act::LoopEnd,
                                 // No flag: `frame_done` reports it.
                                 None => break Act::Generic,
                             }
@@ -567,7 +563,7 @@ impl Vm {
                             }
                         }
                         Op::IfteConst(t, e) if fused && room && !data.is_empty() => {
-                            let cond = data.pop().is_some_and(|c| c.truthy());
+                            let cond = pop_flag(data).unwrap_or(false);
                             let Some(Value::Compound(c)) = chunk.consts.get((if cond { t } else { e }) as usize) else {
                                 break Act::Generic;
                             };
@@ -576,7 +572,7 @@ impl Vm {
                             break Act::Call { callee: c.clone(), label: None, tail, next: i };
                         }
                         Op::IftConst(t) if fused && room && !data.is_empty() => {
-                            let cond = data.pop().is_some_and(|c| c.truthy());
+                            let cond = pop_flag(data).unwrap_or(false);
                             i += 2;
                             if cond {
                                 let Some(Value::Compound(c)) = chunk.consts.get(t as usize) else { break Act::Generic };
@@ -1595,6 +1591,20 @@ fn int_then(data: &mut [Value], k: i64, f: FastOp) -> bool {
     }
 }
 
+/// Pops a loop's flag and tests it (§3.2). An Int flag, the usual case, is read by its 8-byte
+/// payload, the width the comparison before it stored: reading the whole 16-byte value back
+/// right after that store defeats store-to-load forwarding and stalls for many cycles.
+#[inline(always)]
+fn pop_flag(data: &mut Vec<Value>) -> Option<bool> {
+    let flag = match data.last()? {
+        Value::Int(i) => *i != 0,
+        v => v.truthy(),
+    };
+    let n = data.len();
+    data.truncate(n - 1);
+    Some(flag)
+}
+
 /// Pops an Int top and overwrites the Int below it, with no drop glue on either.
 #[inline(always)]
 fn set_int_below_top(data: &mut Vec<Value>, r: i64) {
@@ -1633,6 +1643,8 @@ fn fast_inline(data: &mut Vec<Value>, f: FastOp) -> bool {
             true
         }
         FastOp::Dup if n >= 1 => {
+            // An Int is copied by its payload alone: the op before it has usually just written
+            // that payload, and a whole-value copy would wait for the store (see `pop_flag`).
             let v = data[n - 1].clone();
             data.push(v);
             true
