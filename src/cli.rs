@@ -38,7 +38,8 @@ usage:
   back --disasm FILE|-e PROG   print the bytecode instead of running
   back test [PATHS]            run the Back test files under PATHS (default tests/back
                                and stdlib/tests): one line per test, then `N passed, N failed`
-                               options: --timeout SECS (per test, default 60), --verbose
+                               options: --timeout SECS (per test, default 60), --verbose,
+                               --filter TEXT (only tests whose name contains TEXT)
 
 options:
   --stack        after the run, print the data stack to stdout, one repr per line

@@ -11,10 +11,12 @@ struct TestArgs {
     paths: Vec<PathBuf>,
     timeout: Duration,
     verbose: bool,
+    /// Only tests whose name contains this text run (files still run, so they register).
+    filter: Option<String>,
 }
 
 fn parse(args: &[String]) -> Result<TestArgs, String> {
-    let mut t = TestArgs { paths: vec![], timeout: Duration::from_secs(60), verbose: false };
+    let mut t = TestArgs { paths: vec![], timeout: Duration::from_secs(60), verbose: false, filter: None };
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
@@ -27,6 +29,7 @@ fn parse(args: &[String]) -> Result<TestArgs, String> {
                 t.timeout = Duration::from_secs_f64(secs);
             }
             "-v" | "--verbose" => t.verbose = true,
+            "--filter" => t.filter = Some(it.next().ok_or("--filter needs the text a test name must contain")?.clone()),
             s if s.starts_with('-') && s != "-" => return Err(format!("unknown option `{s}` for `back test`")),
             p => t.paths.push(PathBuf::from(p)),
         }
@@ -77,7 +80,7 @@ pub fn main(args: &[String]) -> i32 {
     for file in files {
         match new_machine(b.clone(), false) {
             Ok(mut vm) => {
-                run_test_file(&file, &mut vm, t.timeout, &mut report);
+                run_test_file(&file, &mut vm, t.timeout, t.filter.as_deref(), &mut report);
                 vm.flush();
             }
             Err(e) => report(&TestOutcome {

@@ -71,6 +71,17 @@ fn a_test_that_never_ends_times_out_and_the_next_one_runs() {
 }
 
 #[test]
+fn filter_runs_only_the_tests_whose_name_matches() {
+    let d = scratch("filter");
+    std::fs::write(d.join("f.back"), "\"sort numbers\" ( ) test \"sort strings\" ( ) test \"zip\" ( ) test")
+        .expect("file");
+    let o = back_test(&["--filter", "sort", "f.back"], &d);
+    assert_eq!(text(&o.stdout), "ok sort numbers\nok sort strings\n2 passed, 0 failed\n");
+    let o = back_test(&["--filter"], &d);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
 fn verbose_shows_the_rendered_error() {
     let d = scratch("verbose");
     std::fs::write(d.join("v.back"), "\"bad\" ( ( ) last ) test").expect("file");

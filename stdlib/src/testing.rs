@@ -130,13 +130,15 @@ fn drive(vm: &mut Vm, timeout: Duration) -> Result<(), Failure> {
 }
 
 /// Runs the file at `path` on `vm` (a fresh machine with the library loaded), then each test it
-/// registered, in order, each starting from an empty data stack. `report` sees each outcome as
-/// it is known. A file that does not compile, or fails outside a test, is one failed outcome
-/// named by its path; the tests it registered before failing still run.
+/// registered whose name contains `filter` (every test without one), in order, each starting
+/// from an empty data stack. `report` sees each outcome as it is known. A file that does not
+/// compile, or fails outside a test, is one failed outcome named by its path; the tests it
+/// registered before failing still run.
 pub fn run_test_file(
     path: &Path,
     vm: &mut Vm,
     timeout: Duration,
+    filter: Option<&str>,
     report: &mut dyn FnMut(&TestOutcome),
 ) -> Vec<TestOutcome> {
     let mut outcomes = vec![];
@@ -164,6 +166,9 @@ pub fn run_test_file(
         emit(TestOutcome { name: file_name.clone(), failure: Some(f.message), detail: f.detail }, &mut outcomes);
     }
     for (name, body) in registered_tests(vm) {
+        if filter.is_some_and(|f| !name.contains(f)) {
+            continue;
+        }
         vm.clear_stacks();
         vm.submit_compound(body);
         let r = drive(vm, timeout);

@@ -19,7 +19,7 @@ fn the_library_passes_its_back_tests() {
         if let Err(e) = install(&mut vm) {
             panic!("the library does not load: {}", e.render());
         }
-        let outcomes = run_test_file(file, &mut vm, Duration::from_secs(60), &mut |_| {});
+        let outcomes = run_test_file(file, &mut vm, Duration::from_secs(60), None, &mut |_| {});
         assert!(!outcomes.is_empty(), "{} registers no tests", file.display());
         for o in outcomes {
             match o.failure {
