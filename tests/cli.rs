@@ -1,21 +1,13 @@
 //! The command-line contract (language.md §9 and the §11.15 rows), driving the real binary.
 
+mod common;
+
+use common::{scratch, text};
 use std::io::Write;
 use std::process::{Command, Output, Stdio};
 
 fn back(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_back")).args(args).output().expect("runs back")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
-
-fn scratch(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("back-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("scratch");
-    d
 }
 
 #[test]

@@ -1,25 +1,17 @@
 //! `back test`: the per-test lines, the closing count, exit statuses, isolation, timeouts and
 //! the default folders. The fixture folder fails on purpose; its transcript is pinned by insta.
 
+mod common;
+
+use common::{scratch, text};
 use std::process::{Command, Output};
 
 fn back_test(args: &[&str], dir: &std::path::Path) -> Output {
     Command::new(env!("CARGO_BIN_EXE_back")).arg("test").args(args).current_dir(dir).output().expect("back runs")
 }
 
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
-
 fn repo() -> std::path::PathBuf {
     std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn scratch(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("back-test-cmd-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("scratch dir");
-    d
 }
 
 #[test]

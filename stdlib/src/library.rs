@@ -1,6 +1,6 @@
 //! The embedded library files and loading them into a machine.
 
-use back_lang::{Error, Tick, Vm};
+use back_lang::{Error, Vm};
 
 /// The library, as `(file name, text)` in loading order; `import` also finds them by name.
 pub const FILES: &[(&str, &str)] = &[
@@ -17,10 +17,8 @@ pub const FILES: &[(&str, &str)] = &[
 pub fn install(vm: &mut Vm) -> Result<(), Error> {
     vm.set_library(FILES);
     for (name, text) in FILES {
-        // The files only define words: they never wait or pause.
-        if let Tick::Paused | Tick::Interrupted = vm.run(&format!("<stdlib>/{name}"), text)? {
-            vm.clear_stacks();
-        }
+        // The files only define words: each runs to its end in one go.
+        vm.run(&format!("<stdlib>/{name}"), text)?;
     }
     Ok(())
 }

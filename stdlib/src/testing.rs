@@ -1,7 +1,7 @@
 //! The engine of `back test`: finds Back test files, runs each file on the machine it is given,
 //! then each test the file registered (`"name" ( body ) test`), isolated from the others.
 
-use back_lang::{Error, Tick, Value, Vm};
+use back_lang::{Error, Location, RuntimeError, Tick, Value, Vm};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -69,20 +69,7 @@ impl Failure {
     fn from_error(e: &Error) -> Failure {
         let (message, location) = match e {
             Error::Compile(c) => (format!("syntax error: {}", c.message), Some(c.location.short())),
-            Error::Runtime(r) => (
-                r.message.clone(),
-                r.location.as_ref().map(|l| l.short()).map(|l| {
-                    // An error inside a library word also says where the test called into the library.
-                    if !l.starts_with("<stdlib>") {
-                        return l;
-                    }
-                    let mut callers = r.trace.iter().filter_map(|t| t.called_at.as_ref()).map(|c| c.short());
-                    match callers.find(|c| !c.starts_with("<stdlib>")) {
-                        Some(c) => format!("{l} (called at {c})"),
-                        None => l,
-                    }
-                }),
-            ),
+            Error::Runtime(r) => (r.message.clone(), r.location.as_ref().map(|l| runtime_location(l, r))),
         };
         let message = match location {
             Some(l) => format!("{message} at {l}"),
@@ -93,6 +80,20 @@ impl Failure {
 
     fn plain(message: impl Into<String>) -> Failure {
         Failure { message: message.into(), detail: None }
+    }
+}
+
+/// `FILE:LINE:COL` of a runtime error; inside a library word, also where the test called into
+/// the library (the innermost trace entry outside `<stdlib>`).
+fn runtime_location(at: &Location, e: &RuntimeError) -> String {
+    let here = at.short();
+    if !here.starts_with("<stdlib>") {
+        return here;
+    }
+    let mut callers = e.trace.iter().filter_map(|t| t.called_at.as_ref()).map(Location::short);
+    match callers.find(|c| !c.starts_with("<stdlib>")) {
+        Some(c) => format!("{here} (called at {c})"),
+        None => here,
     }
 }
 

@@ -409,29 +409,16 @@ impl Vm {
     /// On a compile error nothing changes.
     pub fn submit(&mut self, source_name: &str, text: &str) -> Result<(), CompileError> {
         let comp = (self.m.compile)(&self.builtins, Source::new(source_name, text))?;
-        self.m.paused = false;
-        // An empty submission only resumes (in step mode the next tick runs one word). A
-        // submission always lands, even on a full call stack, so `clearStacks` can recover it.
-        if comp.elems.is_empty() {
-            return Ok(());
-        }
-        self.frames.push(Frame::Code {
-            comp,
-            ip: 0,
-            repeat: 0,
-            label: None,
-            site: None,
-            top: true,
-            fold: false,
-            inherited: false,
-        });
+        self.submit_compound(comp);
         Ok(())
     }
 
     /// Puts a compound on top of the call stack, as if its text had been submitted, and resumes
-    /// the machine (the test runner calls each test body this way).
+    /// the machine (`submit` does this with the compiled text; the test runner with each body).
     pub fn submit_compound(&mut self, comp: Rc<Compound>) {
         self.m.paused = false;
+        // An empty submission only resumes (in step mode the next tick runs one word). A
+        // submission always lands, even on a full call stack, so `clearStacks` can recover it.
         if comp.elems.is_empty() {
             return;
         }
@@ -792,13 +779,7 @@ impl Vm {
             Frame::Code { label: Some(s), site, .. } => {
                 let called_at = site.clone().or_else(|| {
                     let below = chain.get(k + 1)?.1;
-                    match below.code() {
-                        Some((comp, ip, _)) => {
-                            let ch = comp.chunk.get()?;
-                            Some(Location { source: ch.source.clone()?, span: ch.span((ip as usize).checked_sub(1)?)? })
-                        }
-                        None => frame_site(below),
-                    }
+                    calling_op(below).or_else(|| frame_site(below))
                 });
                 Some((*idx, *s, called_at))
             }
@@ -871,10 +852,8 @@ impl Vm {
                 let (label, site) = if *inherited { (&None, &None) } else { (label, site) };
                 // A call that was not a tail call: its site is the caller's current op.
                 let called_at = site.clone().or_else(|| {
-                    let (comp, ip, _) = chain.get(k + 1)?.code()?;
                     label.as_ref()?;
-                    let ch = comp.chunk.get()?;
-                    Some(Location { source: ch.source.clone()?, span: ch.span((ip as usize).checked_sub(1)?)? })
+                    calling_op(chain.get(k + 1)?)
                 });
                 trace.push(TraceEntry { name: label.map(|s| symbol_name(s).to_string()), called_at });
             }
@@ -1537,6 +1516,13 @@ impl Vm {
         }
         out
     }
+}
+
+/// The op of a code frame that made the call above it (the one before its next op).
+fn calling_op(f: &Frame) -> Option<Location> {
+    let (comp, ip, _) = f.code()?;
+    let ch = comp.chunk.get()?;
+    Some(Location { source: ch.source.clone()?, span: ch.span((ip as usize).checked_sub(1)?)? })
 }
 
 /// Where a native loop frame was started (code frames locate themselves by their ops).

@@ -104,7 +104,8 @@ impl Chain {
         }
     }
 
-    fn check(&self, q: &[f64]) -> Result<(), KinematicsError> {
+    /// `q` has one finite value per joint.
+    pub(crate) fn check(&self, q: &[f64]) -> Result<(), KinematicsError> {
         if q.len() != self.dof() {
             return Err(KinematicsError::WrongJointCount { expected: self.dof(), found: q.len() });
         }

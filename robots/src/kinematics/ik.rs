@@ -58,7 +58,7 @@ pub fn solve(
     seed: &[f64],
     params: &IkParams,
 ) -> Result<Option<IkSolution>, KinematicsError> {
-    chain.forward(seed)?;
+    chain.check(seed)?;
     let mut q = seed.to_vec();
     chain.clamp(&mut q);
     let lambda2 = params.damping * params.damping;

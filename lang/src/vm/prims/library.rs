@@ -144,22 +144,32 @@ fn kind_of(e: &Value) -> Option<&'static Kind> {
 /// Runs at the start of most library words, so the passing case allocates nothing.
 fn expect_args(ctx: &mut Ctx) -> Result<(), RuntimeError> {
     let spec = ctx.check(1, "a list of kinds", |a| a[0].as_list().cloned())?;
-    if let Some(bad) = spec.elems.iter().find(|e| kind_of(e).is_none()) {
-        let known: Vec<&str> = KINDS.iter().map(|k| k.name).collect();
-        return Err(ctx.error(format!("unknown kind {} (the kinds are {})", bad.short_repr(), known.join(" "))));
+    let n = spec.elems.len();
+    // The values checked sit under the kind list; `None` when there are too few.
+    let start = (ctx.depth() - 1).checked_sub(n);
+    // One pass: every kind must be known (whatever the stack holds), and each present value
+    // must match its kind.
+    let mut matches = start.is_some();
+    for (i, e) in spec.elems.iter().enumerate() {
+        let Some(k) = kind_of(e) else {
+            let known: Vec<&str> = KINDS.iter().map(|k| k.name).collect();
+            return Err(ctx.error(format!("unknown kind {} (the kinds are {})", e.short_repr(), known.join(" "))));
+        };
+        if let Some(s) = start {
+            matches = matches && ctx.stack().get(s + i).is_some_and(k.test);
+        }
     }
     ctx.drop_args(1);
-    let n = spec.elems.len();
+    if matches {
+        return Ok(());
+    }
     let depth = ctx.depth();
-    if depth < n {
+    let Some(start) = start else {
         let failure = WordFailure::Underflow { need: n, found: depth };
         ctx.set_effect(Effect::FailAsWord { failure, arg: Value::Compound(spec) });
         return Ok(());
-    }
-    let args = &ctx.stack()[depth - n..];
-    if spec.elems.iter().zip(args).all(|(e, v)| kind_of(e).is_some_and(|k| (k.test)(v))) {
-        return Ok(());
-    }
+    };
+    let args = &ctx.stack()[start..];
     let kinds: Vec<&Kind> = spec.elems.iter().filter_map(kind_of).collect();
     let found: Vec<String> = args.iter().map(Value::short_repr).collect();
     let failure = WordFailure::Type { desc: describe(&kinds), found: list_and(&found) };

@@ -111,10 +111,8 @@ fn to_number(ctx: &mut Ctx) -> Result<(), RuntimeError> {
 }
 
 fn to_fixed(ctx: &mut Ctx) -> Result<(), RuntimeError> {
-    let (x, digits) = ctx.check(2, "a number and an integer", |a| Some((a[0].clone(), a[1].as_int()?)))?;
-    let Some(f) = x.as_f64() else {
-        return Err(ctx.type_error("a number and an integer", 2));
-    };
+    let (x, f, digits) =
+        ctx.check(2, "a number and an integer", |a| Some((a[0].clone(), a[0].as_f64()?, a[1].as_int()?)))?;
     if !(0..=17).contains(&digits) {
         return Err(ctx.error(format!("digits must be from 0 to 17, found {digits}")));
     }
