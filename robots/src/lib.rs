@@ -5,6 +5,7 @@
 
 pub mod baxter;
 pub mod capability;
+pub mod config;
 pub mod kinematics;
 pub mod pr2;
 mod side;

@@ -4,10 +4,12 @@
 
 mod error;
 mod fence;
+mod kinds;
 mod movement;
 mod setpoint;
 
 pub use error::RobotError;
 pub use fence::Fence;
+pub use kinds::Capability;
 pub use movement::{at_target, MovementState, MovementThresholds, MovementTracker};
 pub use setpoint::{step_setpoint, SpeedLimits};
