@@ -538,6 +538,11 @@ impl<'a> Ctx<'a> {
         let _ = writeln!(self.m.out, "{text}");
     }
 
+    /// Pauses the machine once this word finishes (robots' e-stop).
+    pub fn request_pause(&mut self) {
+        self.m.request_pause();
+    }
+
     /// Per-machine pack state.
     pub fn ext<T: Any>(&mut self) -> Option<&mut T> {
         self.m.ext.get_mut::<T>()

@@ -451,6 +451,12 @@ impl Vm {
         self.m.post.pending(&self.m.name)
     }
 
+    /// Pauses the machine between ticks (the e-stop of robots.md §5.2); submitting text or
+    /// resuming continues it.
+    pub fn pause(&mut self) {
+        self.m.paused = true;
+    }
+
     /// Throws away both stacks (and with them any wait).
     pub fn clear_stacks(&mut self) {
         self.data.clear();

@@ -1,9 +1,13 @@
-//! Baxter: the data of the two arms (and, as the robots issue grows, named poses, topics, sim
-//! parameters and the robot-specific words).
+//! Baxter: the arm chains, head data, the display hardware (halo, sonar, face, fan) and the
+//! Baxter-only words.
 
 mod arm;
+pub mod display;
+pub mod words;
 
 pub use arm::{arm_chain, ee_chain, DEFAULT_HAND_TO_EE, NEUTRAL};
+pub use display::Display;
+pub use words::BaxterPack;
 
 /// `head_pan` turns about z at this point of `base` (robots.md §7.2) …
 pub const HEAD_PAN_AXIS: [f64; 3] = [0.06, 0.0, 0.686];

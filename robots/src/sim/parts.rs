@@ -1,0 +1,303 @@
+//! The per-part models of the simulator (§7.2–§7.7): the shared end-effector integrator, arms
+//! with their joint model, gripper, range ray and camera; heads, the PR2 base and torso.
+
+use crate::capability::{
+    step_setpoint, CameraModel, ControlMode, Dof, Frame, MovementThresholds, MovementTracker, Pose, SpeedLimits,
+};
+use crate::kinematics::{solve, solve_from_seeds, Chain, IkParams};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use std::sync::Arc;
+
+/// The pose-controlled frame every arm, base and drone has (§4.1, §4.3, §4.5).
+#[derive(Clone, Debug)]
+pub struct EeSim {
+    pub target: Pose,
+    pub truth: Pose,
+    pub speed: SpeedLimits,
+    pub tracker: MovementTracker,
+    pub zero_g: bool,
+    pub commands: bool,
+    /// `simBlock`: the part is held where it is.
+    pub blocked: bool,
+    pub dof: Dof,
+    pub stamp: f64,
+}
+
+impl EeSim {
+    pub fn new(pose: Pose, speed: SpeedLimits, thresholds: MovementThresholds, dof: Dof, zero_g: bool) -> EeSim {
+        EeSim {
+            target: pose,
+            truth: pose,
+            speed,
+            tracker: MovementTracker::new(pose, 0.0, thresholds),
+            zero_g,
+            commands: true,
+            blocked: false,
+            dof,
+            stamp: 0.0,
+        }
+    }
+
+    pub fn set_target(&mut self, pose: Pose, now: f64) {
+        self.target = pose;
+        self.tracker.set_moving(&self.truth, now);
+    }
+
+    /// The setpoint one tick on, or `None` when the part must not move this tick.
+    pub fn next_setpoint(&mut self, dt: f64) -> Option<Pose> {
+        if self.zero_g {
+            self.target = self.truth;
+            return None;
+        }
+        if self.blocked || !self.commands {
+            return None;
+        }
+        Some(step_setpoint(&self.truth, &self.target, &self.speed, dt))
+    }
+
+    pub fn sample(&mut self, now: f64) {
+        self.stamp = now;
+        self.tracker.update(&self.truth, &self.target, now);
+    }
+}
+
+/// Which arm model: it decides the approach axis and the chain's dependence on the torso.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ArmKind {
+    /// Approach along the EE's +z; fingers close along its y.
+    Baxter,
+    /// Approach along the tool frame's +x; fingers close along its y.
+    Pr2,
+}
+
+#[derive(Clone, Debug)]
+pub struct GripperSim {
+    pub position: f64,
+    pub command: f64,
+    pub moving: bool,
+    pub gripping: bool,
+    pub force: f64,
+    pub max_opening_m: f64,
+    pub finger_length_m: f64,
+    pub stroke_time_s: f64,
+    pub stamp: f64,
+    /// The object held, by index.
+    pub holding: Option<usize>,
+}
+
+impl GripperSim {
+    pub fn new(max_opening_m: f64, finger_length_m: f64, stroke_time_s: f64) -> GripperSim {
+        GripperSim {
+            position: 100.0,
+            command: 100.0,
+            moving: false,
+            gripping: false,
+            force: 50.0,
+            max_opening_m,
+            finger_length_m,
+            stroke_time_s,
+            stamp: 0.0,
+            holding: None,
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct RangeSim {
+    pub offset: [f64; 3],
+    pub min_range: f64,
+    pub max_range: f64,
+    pub noise_sigma: f64,
+    pub reading: Option<f64>,
+    pub stamp: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct CameraSim {
+    pub name: String,
+    pub model: CameraModel,
+    pub hand_offset: Pose,
+    pub rate_hz: f64,
+    pub subscribed: bool,
+    pub next_due: f64,
+    pub pending: Vec<Arc<Frame>>,
+    pub latest: Option<Arc<Frame>>,
+}
+
+/// One simulated arm: the end effector, its joints and the tools on it.
+#[derive(Clone, Debug)]
+pub struct ArmSim {
+    pub ee: EeSim,
+    pub kind: ArmKind,
+    pub chain: Chain,
+    pub neutral: Vec<f64>,
+    pub joints: Vec<f64>,
+    pub joint_target: Vec<f64>,
+    /// rad/s per joint at speed ratio 1.
+    pub joint_speeds: Vec<f64>,
+    pub mode: ControlMode,
+    /// PR2: the torso lift the chain was built for.
+    pub lift: f64,
+    pub side: crate::Side,
+    pub hand_to_ee: [f64; 3],
+    pub gripper: Option<GripperSim>,
+    pub range: Option<RangeSim>,
+    pub camera: Option<CameraSim>,
+    /// Consecutive ticks without an IK solution for the setpoint.
+    pub ik_failures: u64,
+}
+
+impl ArmSim {
+    /// The local axis the tool points along.
+    pub fn approach(&self) -> Vector3<f64> {
+        match self.kind {
+            ArmKind::Baxter => Vector3::z(),
+            ArmKind::Pr2 => Vector3::x(),
+        }
+    }
+
+    /// §5.1: the first solution from the current joints, the neutral pose, then the fixed seeds.
+    pub fn solve_ik(&self, pose: &Pose) -> Option<Vec<f64>> {
+        solve_from_seeds(&self.chain, pose, Some(&self.joints), &self.neutral, &IkParams::default())
+            .ok()
+            .flatten()
+            .map(|s| s.joints)
+    }
+
+    /// One tick of motion (§4.3, §7.2): Pose mode follows the setpoint through the IK seeded
+    /// with the last joints (fallback seeds on failure); Joints mode integrates the joints.
+    pub fn step(&mut self, dt: f64) {
+        match self.mode {
+            ControlMode::Pose => {
+                let Some(setpoint) = self.ee.next_setpoint(dt) else { return };
+                if setpoint == self.ee.truth {
+                    return;
+                }
+                let quick = solve(&self.chain, &setpoint, &self.joints, &IkParams::default()).ok().flatten();
+                let found = quick.map(|s| s.joints).or_else(|| self.solve_ik(&setpoint));
+                match found {
+                    Some(q) => {
+                        self.joints = q;
+                        self.ee.truth = setpoint;
+                        self.ik_failures = 0;
+                    }
+                    // Unreachable: the arm stops where it is; the tracker turns BLOCKED.
+                    None => self.ik_failures += 1,
+                }
+            }
+            ControlMode::Joints => {
+                if self.ee.zero_g {
+                    self.joint_target = self.joints.clone();
+                    self.ee.target = self.ee.truth;
+                    return;
+                }
+                if self.ee.blocked || !self.ee.commands {
+                    return;
+                }
+                let r = self.ee.speed.ratio;
+                for ((q, t), v) in self.joints.iter_mut().zip(&self.joint_target).zip(&self.joint_speeds) {
+                    let step = v * r * dt;
+                    let d = t - *q;
+                    *q = if d.abs() <= step { *t } else { *q + step * d.signum() };
+                }
+                if let Ok(p) = self.chain.forward(&self.joints) {
+                    self.ee.truth = p;
+                }
+                if let Ok(p) = self.chain.forward(&self.joint_target) {
+                    self.ee.target = p;
+                }
+            }
+        }
+    }
+
+    /// The fingertip centre g = EE point + approach · finger length (§7.4), in the config frame.
+    pub fn grasp_point(&self, finger_length: f64) -> Vector3<f64> {
+        self.ee.truth.translation.vector + self.ee.truth.rotation * (self.approach() * finger_length)
+    }
+
+    /// The closing axis of the fingers (EE y), in the config frame.
+    pub fn closing_axis(&self) -> Vector3<f64> {
+        self.ee.truth.rotation * Vector3::y()
+    }
+}
+
+/// A head: pan (and tilt) joints moving toward their targets (§7.7).
+#[derive(Clone, Debug)]
+pub struct HeadSim {
+    pub pan: f64,
+    pub tilt: f64,
+    pub target_pan: f64,
+    pub target_tilt: f64,
+    pub pan_limits: (f64, f64),
+    pub tilt_limits: Option<(f64, f64)>,
+    pub max_speed: f64,
+    /// `setHeadPanTargetSpeed`'s fraction.
+    pub speed_fraction: f64,
+    pub nod_time_s: f64,
+    pub nod_until: f64,
+}
+
+impl HeadSim {
+    pub fn step(&mut self, dt: f64, now: f64) {
+        let step = self.max_speed * self.speed_fraction * dt;
+        for (q, t) in [(&mut self.pan, self.target_pan), (&mut self.tilt, self.target_tilt)] {
+            let d = t - *q;
+            *q = if d.abs() <= step { t } else { *q + step * d.signum() };
+        }
+        if self.nod_until <= now {
+            self.nod_until = 0.0;
+        }
+    }
+}
+
+/// The PR2 base: a planar end effector in `odom`, driven by its pose target or a twist.
+#[derive(Clone, Debug)]
+pub struct BaseSim {
+    pub ee: EeSim,
+    /// Active twist (base frame) and when it expires.
+    pub twist: Option<(crate::capability::Twist, f64)>,
+    pub twist_timeout_s: f64,
+    pub max_twist: (f64, f64),
+}
+
+impl BaseSim {
+    pub fn step(&mut self, dt: f64, now: f64) {
+        if let Some((tw, until)) = self.twist {
+            if now >= until - 1e-9 {
+                self.twist = None;
+                self.ee.target = self.ee.truth;
+                return;
+            }
+            if self.ee.blocked || !self.ee.commands {
+                return;
+            }
+            let yaw = self.ee.truth.rotation.euler_angles().2;
+            let (s, c) = yaw.sin_cos();
+            let v = Vector3::new(c * tw.vx - s * tw.vy, s * tw.vx + c * tw.vy, 0.0);
+            let p = self.ee.truth.translation.vector + v * dt;
+            let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw + tw.wz * dt);
+            self.ee.truth = Isometry3::from_parts(Translation3::from(p), q);
+            // While a twist drives the base its target follows, so nothing snaps back.
+            self.ee.target = self.ee.truth;
+        } else if let Some(s) = self.ee.next_setpoint(dt) {
+            self.ee.truth = s;
+        }
+    }
+}
+
+/// The PR2 torso lift.
+#[derive(Clone, Debug)]
+pub struct TorsoSim {
+    pub position: f64,
+    pub target: f64,
+    pub limits: (f64, f64),
+    pub max_speed: f64,
+}
+
+impl TorsoSim {
+    pub fn step(&mut self, dt: f64) {
+        let step = self.max_speed * dt;
+        let d = self.target - self.position;
+        self.position = if d.abs() <= step { self.target } else { self.position + step * d.signum() };
+    }
+}

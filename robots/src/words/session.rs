@@ -1,0 +1,226 @@
+//! `RobotSession`: the machines of one process (one per config) and the simulated world,
+//! scheduled round robin in config-load order with the world stepping once per round (§2.2);
+//! the e-stop and the preludes of each robot kind.
+
+use super::state::{MachineStatus, RobotMachine, RobotRef, Shared};
+use crate::capability::EStop;
+use crate::config::{Backend, Kind, RobotConfig};
+use crate::sim::{Scene, SimClock, SimWorld};
+use back_lang::{Builtins, CompileError, Error, PostOffice, Tick, Vm};
+use std::cell::RefCell;
+use std::rc::Rc;
+use std::sync::atomic::Ordering;
+use std::sync::{Arc, Mutex};
+
+impl back_lang::Clock for SimClock {
+    fn now(&self) -> f64 {
+        self.seconds()
+    }
+}
+
+/// Why a session could not start.
+#[derive(Debug)]
+pub enum SessionError {
+    /// Only the simulator exists in this build.
+    Backend(String),
+    Machine(String, Error),
+}
+
+impl std::fmt::Display for SessionError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SessionError::Backend(m) => f.write_str(m),
+            SessionError::Machine(name, e) => write!(f, "machine `{name}`: {}", e.render()),
+        }
+    }
+}
+
+/// The host's part in making a machine: install the standard library and the like.
+pub type MachineSetup<'a> = &'a dyn Fn(&mut Vm) -> Result<(), Error>;
+
+/// What happened to a machine in a round, for front ends that print.
+#[derive(Debug)]
+pub enum Event {
+    MailError(String, CompileError),
+    Error(String, back_lang::RuntimeError),
+    Interrupted(String),
+    EStop,
+}
+
+pub struct RobotSession {
+    pub machines: Vec<Vm>,
+    pub robots: Vec<RobotRef>,
+    pub world: Option<Arc<Mutex<SimWorld>>>,
+    pub shared: Arc<Shared>,
+    pub clock: SimClock,
+    /// Index of the machine the REPL and program files talk to.
+    pub focus: usize,
+    /// Results of the last round, per machine.
+    last: Vec<Option<Tick>>,
+}
+
+/// The prelude of a robot kind (robots.md §1), run on each of its machines at start.
+pub fn prelude(kind: Kind) -> Option<(&'static str, &'static str)> {
+    match kind {
+        Kind::Baxter => Some(("<prelude baxter>", include_str!("../../back/baxter.back"))),
+        _ => None,
+    }
+}
+
+impl RobotSession {
+    /// Machines for validated `configs` on `scene` (sim backends only in this build).
+    pub fn new(
+        builtins: Arc<Builtins>,
+        configs: &[RobotConfig],
+        scene: Scene,
+        setup: MachineSetup,
+    ) -> Result<RobotSession, SessionError> {
+        if let Some(c) = configs.iter().find(|c| c.backend != Backend::Sim) {
+            return Err(SessionError::Backend(format!(
+                "{}: the ros2 backend is not part of this build (it arrives with the ROS 2 issue)",
+                c.file
+            )));
+        }
+        let clock = SimClock::new();
+        let estop = EStop::new();
+        let post = PostOffice::new();
+        let shared = Shared::new(estop.clone(), post.clone());
+        let (world, handles) = crate::sim::build(configs, scene, clock.clone(), estop);
+        let mut machines = vec![];
+        let mut robots = vec![];
+        for (cfg, h) in configs.iter().zip(handles) {
+            let mut vm = Vm::with_post(builtins.clone(), cfg.name(), post.clone());
+            vm.set_clock(Box::new(clock.clone()));
+            let robot: RobotRef = Rc::new(RefCell::new(RobotMachine::new(h, shared.clone())));
+            vm.extensions().insert(robot.clone());
+            setup(&mut vm).map_err(|e| SessionError::Machine(cfg.name().into(), e))?;
+            if let Ok(mut s) = shared.status.lock() {
+                s.insert(cfg.name().to_string(), MachineStatus { idle: true });
+            }
+            machines.push(vm);
+            robots.push(robot);
+        }
+        let n = machines.len();
+        let mut session =
+            RobotSession { machines, robots, world: Some(world), shared, clock, focus: 0, last: (0..n).map(|_| None).collect() };
+        // Preludes, then each config's `start` program; nothing else moves at start-up.
+        for (i, cfg) in configs.iter().enumerate() {
+            if let Some((name, text)) = prelude(cfg.kind) {
+                session.machines[i].submit(name, text).map_err(|e| SessionError::Machine(cfg.name().into(), e.into()))?;
+            }
+            if let Some(start) = cfg.config.start.as_deref().filter(|s| !s.trim().is_empty()) {
+                session.machines[i]
+                    .submit(&format!("<start {}>", cfg.name()), start)
+                    .map_err(|e| SessionError::Machine(cfg.name().into(), e.into()))?;
+            }
+        }
+        Ok(session)
+    }
+
+    pub fn machine_index(&self, name: &str) -> Option<usize> {
+        self.machines.iter().position(|m| m.name() == name)
+    }
+
+    pub fn focused(&mut self) -> &mut Vm {
+        &mut self.machines[self.focus]
+    }
+
+    /// True when some machine still has work: a non-empty call stack that is not paused, or mail.
+    pub fn busy(&self) -> bool {
+        self.machines.iter().any(|m| (!m.is_idle() && !m.is_paused()) || m.has_mail())
+    }
+
+    /// One scheduler round: each machine gets its mail and one tick, in config-load order.
+    pub fn round(&mut self) -> Vec<Event> {
+        let mut events = vec![];
+        for i in 0..self.machines.len() {
+            let vm = &mut self.machines[i];
+            for e in vm.deliver_mail() {
+                events.push(Event::MailError(vm.name().to_string(), e));
+            }
+            let t = vm.tick();
+            let name = vm.name().to_string();
+            match &t {
+                Tick::Error(e) => events.push(Event::Error(name.clone(), e.clone())),
+                Tick::Interrupted => events.push(Event::Interrupted(name.clone())),
+                _ => {}
+            }
+            let idle = vm.is_idle();
+            if let Ok(mut s) = self.shared.status.lock() {
+                s.insert(name, MachineStatus { idle });
+            }
+            self.last[i] = Some(t);
+            if self.shared.estop_requested.swap(false, Ordering::SeqCst) {
+                self.apply_estop();
+                events.push(Event::EStop);
+            }
+        }
+        events
+    }
+
+    /// §5.2: every robot holds, every machine pauses and prints `E-STOP`.
+    pub fn apply_estop(&mut self) {
+        self.shared.estop.engage();
+        for r in &self.robots {
+            r.borrow().handles.hold_all();
+        }
+        for vm in &mut self.machines {
+            vm.pause();
+            let _ = vm.submit("<estop>", "\"E-STOP\" print");
+            vm.pause();
+            let _ = vm.tick();
+            vm.pause();
+        }
+    }
+
+    /// Engages the e-stop from outside any machine (Ctrl-C, the host's interrupt handle).
+    pub fn estop(&mut self) {
+        self.shared.request_estop();
+        self.apply_estop();
+        self.shared.estop_requested.store(false, Ordering::SeqCst);
+    }
+
+    /// One world tick.
+    pub fn step_world(&mut self) {
+        if let Some(w) = &self.world {
+            if let Ok(mut w) = w.lock() {
+                w.step();
+            }
+        }
+    }
+
+    /// Sim time (s).
+    pub fn time(&self) -> f64 {
+        self.clock.seconds()
+    }
+
+    /// Stepped mode (§2.2): rounds with one world step after each, until every machine is idle
+    /// or paused and no mail waits, or `max_time` of sim time has passed. Returns the events.
+    pub fn run_stepped(&mut self, max_time: f64) -> Vec<Event> {
+        let mut all = vec![];
+        let end = self.time() + max_time;
+        loop {
+            let events = self.round();
+            all.extend(events);
+            if !self.busy() || self.time() >= end {
+                break;
+            }
+            // A round where some machine only used up its word budget runs again without time.
+            let parked = self.last.iter().all(|t| !matches!(t, Some(Tick::Budget)));
+            if parked {
+                self.step_world();
+            }
+        }
+        all
+    }
+
+    /// Submits text to machine `i` (a compile error changes nothing).
+    pub fn submit(&mut self, i: usize, name: &str, text: &str) -> Result<(), CompileError> {
+        self.machines[i].submit(name, text)
+    }
+
+    /// The state of machine `i`'s robot.
+    pub fn robot(&self, i: usize) -> RobotRef {
+        self.robots[i].clone()
+    }
+}

@@ -1,0 +1,56 @@
+//! Shared helpers of the robot tests: a stepped session from shipped configs, running text on
+//! a machine, and reading its stack.
+#![allow(dead_code, clippy::unwrap_used)]
+
+use back_lang::{CaptureOutput, Value};
+use back_robots::words::{robot_builtins, session_for_robot, Event, RobotSession};
+
+pub fn session(robot: &str, scene: Option<&str>) -> RobotSession {
+    let b = robot_builtins().expect("builtins");
+    let mut s = session_for_robot(b, robot, scene, &|_| Ok(())).expect("session");
+    s.run_stepped(1.0);
+    s
+}
+
+/// Like `session`, with each machine's output captured.
+pub fn session_captured(robot: &str, scene: Option<&str>) -> (RobotSession, Vec<CaptureOutput>) {
+    let b = robot_builtins().expect("builtins");
+    let mut s = session_for_robot(b, robot, scene, &|_| Ok(())).expect("session");
+    let mut outs = vec![];
+    for vm in &mut s.machines {
+        let c = CaptureOutput::default();
+        vm.set_output(Box::new(c.clone()));
+        outs.push(c);
+    }
+    s.run_stepped(1.0);
+    (s, outs)
+}
+
+/// Submits `text` to machine `i` and runs stepped until idle (or `max` s of sim time); returns
+/// the runtime errors.
+pub fn run(s: &mut RobotSession, i: usize, text: &str, max: f64) -> Vec<String> {
+    s.submit(i, "<test>", text).expect("compiles");
+    s.run_stepped(max)
+        .into_iter()
+        .filter_map(|e| match e {
+            Event::Error(_, e) => Some(e.message.clone()),
+            _ => None,
+        })
+        .collect()
+}
+
+pub fn stack(s: &RobotSession, i: usize) -> Vec<Value> {
+    s.machines[i].data_stack().to_vec()
+}
+
+pub fn num(v: &Value) -> f64 {
+    v.as_f64().expect("a number")
+}
+
+pub fn pose(v: &Value) -> [f64; 7] {
+    *v.as_pose().expect("a pose")
+}
+
+pub fn top_pose(s: &RobotSession, i: usize) -> [f64; 7] {
+    pose(stack(s, i).last().expect("something on the stack"))
+}
