@@ -14,6 +14,22 @@ pub struct Options {
     pub inputs: Vec<Input>,
     pub stack: bool,
     pub no_stdlib: bool,
+    /// `--robot NAME` (a set or a shipped config), in order.
+    pub robots: Vec<String>,
+    /// `--config FILE`, in order.
+    pub configs: Vec<String>,
+    pub backend: Option<String>,
+    pub scene: Option<String>,
+    pub focus: Option<String>,
+    /// `--fast`: the sim clock runs as fast as possible (lockstep).
+    pub fast: bool,
+}
+
+impl Options {
+    /// Whether robot machines are asked for.
+    pub fn has_robots(&self) -> bool {
+        !self.robots.is_empty() || !self.configs.is_empty()
+    }
 }
 
 #[derive(Debug)]
@@ -22,6 +38,7 @@ pub enum Command {
     Run(Options),
     Disasm(Options),
     Test(Vec<String>),
+    Config(Vec<String>),
     /// A subcommand named by the spec that a later issue builds.
     Reserved(String),
     Help,
@@ -41,6 +58,13 @@ usage:
                                options: --timeout SECS (per test, default 60), --verbose,
                                --filter TEXT (only tests whose name contains TEXT)
 
+robots (robots.md §2.1):
+  back --robot NAME [PROG …]   one machine per config of NAME (baxter, pr2, aibo, pidrone,
+                               ardrone, or a shipped config such as baxter_left), on the simulator
+  back --config FILE [PROG …]  the same from config files (repeat --config for more)
+  back config show --robot NAME | --config FILE …   print the resolved configs as TOML
+  robot options: --backend sim|ros2, --scene FILE, --focus NAME, --fast (lockstep sim clock)
+
 options:
   --stack        after the run, print the data stack to stdout, one repr per line
   --no-stdlib    start a bare machine without the standard library
@@ -57,6 +81,7 @@ pub fn parse(args: Vec<String>) -> Result<Command, String> {
         if SUBCOMMANDS.contains(&first.as_str()) {
             return Ok(match first.as_str() {
                 "test" => Command::Test(args[1..].to_vec()),
+                "config" => Command::Config(args[1..].to_vec()),
                 other => Command::Reserved(other.to_string()),
             });
         }
@@ -75,6 +100,12 @@ pub fn parse(args: Vec<String>) -> Result<Command, String> {
             "--stack" => opts.stack = true,
             "--disasm" => disasm = true,
             "--no-stdlib" => opts.no_stdlib = true,
+            "--robot" => opts.robots.push(it.next().ok_or("--robot needs a name")?),
+            "--config" => opts.configs.push(it.next().ok_or("--config needs a file")?),
+            "--backend" => opts.backend = Some(it.next().ok_or("--backend needs sim or ros2")?),
+            "--scene" => opts.scene = Some(it.next().ok_or("--scene needs a file")?),
+            "--focus" => opts.focus = Some(it.next().ok_or("--focus needs a machine name")?),
+            "--fast" => opts.fast = true,
             "-h" | "--help" => return Ok(Command::Help),
             "-V" | "--version" => return Ok(Command::Version),
             "-" => opts.inputs.push(Input::Stdin),

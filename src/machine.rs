@@ -2,21 +2,36 @@
 //! (loaded, and found by `import`), the working directory as the import base, and the packs'
 //! Back sources.
 
-use back_lang::{core_builtins, Builtins, Error, Vm};
+use back_lang::{core_builtins, Builtins, Error, Registry, Vm};
 use std::sync::Arc;
 
-/// The builtin table of this binary (core words; later issues add their packs here).
+/// The builtin table of this binary: the core words and the robot packs.
 pub fn builtins() -> Arc<Builtins> {
-    core_builtins()
+    let mut r = Registry::new();
+    match back_robots::words::install_all(&mut r).and_then(|()| r.finish()) {
+        Ok(b) => b,
+        // The packs' names are distinct (a test of back-robots installs them all); if that ever
+        // broke, the language still works and says why the robot words are missing.
+        Err(e) => {
+            eprintln!("back: the robot words could not be installed: {e}");
+            core_builtins()
+        }
+    }
+}
+
+/// Prepares a machine the way every front end does: the working directory for `import`, the
+/// standard library, the packs' Back sources.
+pub fn prepare(vm: &mut Vm, no_stdlib: bool) -> Result<(), Error> {
+    vm.set_base_dir(std::env::current_dir().ok());
+    if !no_stdlib {
+        back_stdlib::install(vm)?;
+    }
+    vm.load_pack_sources()
 }
 
 /// The `main` machine, ready for user text.
 pub fn new_machine(builtins: Arc<Builtins>, no_stdlib: bool) -> Result<Vm, Error> {
     let mut vm = Vm::new(builtins, "main");
-    vm.set_base_dir(std::env::current_dir().ok());
-    if !no_stdlib {
-        back_stdlib::install(&mut vm)?;
-    }
-    vm.load_pack_sources()?;
+    prepare(&mut vm, no_stdlib)?;
     Ok(vm)
 }

@@ -1,17 +1,22 @@
 //! The `back` command: parses the command line and hands over to the REPL, the runner or a tool.
 
 mod cli;
+mod config_cmd;
 mod machine;
 mod repl;
+mod robots;
 mod run;
 mod test_runner;
 
 fn main() {
     let code = match cli::parse(std::env::args().skip(1).collect()) {
+        Ok(cli::Command::Repl(opts)) if opts.has_robots() => repl::main(&opts),
+        Ok(cli::Command::Run(opts)) if opts.has_robots() => robots::run(&opts),
         Ok(cli::Command::Repl(opts)) => repl::main(&opts),
         Ok(cli::Command::Run(opts)) => run::main(&opts),
         Ok(cli::Command::Disasm(opts)) => run::disasm(&opts),
         Ok(cli::Command::Test(paths)) => test_runner::main(&paths),
+        Ok(cli::Command::Config(args)) => config_cmd::main(&args),
         Ok(cli::Command::Reserved(name)) => {
             eprintln!("back: `{name}` is not part of this build yet (it arrives with its own issue)");
             2

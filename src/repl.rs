@@ -4,6 +4,7 @@
 use crate::cli::Options;
 use crate::machine::{builtins, new_machine};
 use back_lang::{disassemble_program, Builtins, Tick, Value, Vm};
+use back_robots::words::RobotSession;
 use rustyline::completion::{Completer, Pair};
 use rustyline::error::ReadlineError;
 use rustyline::highlight::Highlighter;
@@ -44,11 +45,16 @@ fn show(printer: &Printer, text: String) {
     }
 }
 
-/// The machine's output sink: collects bytes and shows them at each flush (end of tick).
+/// The machine's output sink: collects bytes and shows them at each flush (end of tick). With
+/// several machines, lines of one that is not focused carry its name.
 struct PrinterSink {
     buf: Vec<u8>,
     printer: Printer,
+    tag: Option<(String, Focus)>,
 }
+
+/// The focused machine's name (the prompt), shared by the editor and the machine thread.
+type Focus = Arc<Mutex<String>>;
 
 impl Write for PrinterSink {
     fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
@@ -59,6 +65,12 @@ impl Write for PrinterSink {
     fn flush(&mut self) -> std::io::Result<()> {
         if !self.buf.is_empty() {
             let text = String::from_utf8_lossy(&std::mem::take(&mut self.buf)).into_owned();
+            let text = match &self.tag {
+                Some((name, focus)) if focus.lock().map(|f| *f != *name).unwrap_or(true) => {
+                    text.lines().map(|l| format!("[{name}] {l}\n")).collect()
+                }
+                _ => text,
+            };
             show(&self.printer, text);
         }
         Ok(())
@@ -69,6 +81,80 @@ enum ToVm {
     /// A line (or joined continuation lines) with its entry number.
     Line(String, u64),
     Stacks,
+    /// `:machine NAME`.
+    Focus(String),
+}
+
+/// What the machine thread drives: one machine, or the robot machines with their simulator.
+enum Host {
+    One(Box<Vm>),
+    Robots { s: Box<RobotSession>, started: Instant, sim0: f64, estop: Arc<AtomicBool>, focus: Focus },
+}
+
+impl Host {
+    fn vm(&mut self) -> &mut Vm {
+        match self {
+            Host::One(vm) => vm,
+            Host::Robots { s, .. } => s.focused(),
+        }
+    }
+
+    /// One slice: a tick of the machine, or a scheduler round with the world paced to wall time
+    /// (§2.2). Robot machines' errors are shown here; the tick says whether work is left.
+    fn tick(&mut self, printer: &Printer) -> Tick {
+        match self {
+            Host::One(vm) => vm.tick(),
+            Host::Robots { s, started, sim0, estop, .. } => {
+                if estop.swap(false, Ordering::Relaxed) {
+                    s.estop();
+                }
+                for e in s.round() {
+                    match e {
+                        back_robots::words::Event::MailError(n, e) => show(printer, format!("[{n}] {}", e.render())),
+                        back_robots::words::Event::Error(n, e) => show(printer, format!("[{n}] {}", e.render())),
+                        back_robots::words::Event::Interrupted(n) => show(printer, format!("[{n}] interrupted")),
+                        back_robots::words::Event::EStop => {
+                            show(printer, "E-STOP: run `estopReset`, then resume".into())
+                        }
+                    }
+                }
+                for vm in &mut s.machines {
+                    vm.flush();
+                }
+                let due = started.elapsed().as_secs_f64() + *sim0;
+                if s.time() + back_robots::sim::DT <= due {
+                    s.step_world();
+                }
+                if s.busy() {
+                    Tick::Waiting(s.time() + back_robots::sim::DT)
+                } else {
+                    // The world keeps its wall-time pace while nothing runs.
+                    *sim0 = s.time();
+                    *started = Instant::now();
+                    Tick::Idle
+                }
+            }
+        }
+    }
+
+    fn set_focus(&mut self, name: &str) -> String {
+        match self {
+            Host::One(_) => "`:machine` needs robot machines (start with --robot or --config)".into(),
+            Host::Robots { s, focus, .. } => match s.machine_index(name) {
+                Some(i) => {
+                    s.focus = i;
+                    if let Ok(mut f) = focus.lock() {
+                        *f = name.to_string();
+                    }
+                    format!("talking to {name}")
+                }
+                None => {
+                    let names: Vec<&str> = s.machines.iter().map(|m| m.name()).collect();
+                    format!("no machine named `{name}` (machines: {})", names.join(", "))
+                }
+            },
+        }
+    }
 }
 
 enum FromVm {
@@ -155,9 +241,9 @@ struct Session {
 }
 
 impl Session {
-    fn command(&mut self, vm: &mut Vm, c: ToVm) {
+    fn command(&mut self, host: &mut Host, c: ToVm) {
         match c {
-            ToVm::Line(text, n) => match vm.submit(&format!("<repl{n}>"), &text) {
+            ToVm::Line(text, n) => match host.vm().submit(&format!("<repl{n}>"), &text) {
                 Ok(()) => {
                     let _ = self.tx.send(FromVm::Compiled(None));
                     self.settle_at = Some(Instant::now() + Duration::from_millis(100));
@@ -172,14 +258,18 @@ impl Session {
                     let _ = self.tx.send(FromVm::Compiled(Some((e.render(), e.is_incomplete()))));
                 }
             },
-            ToVm::Stacks => show(&self.printer, stacks_report(vm)),
+            ToVm::Stacks => show(&self.printer, stacks_report(host.vm())),
+            ToVm::Focus(name) => {
+                let msg = host.set_focus(&name);
+                show(&self.printer, msg);
+            }
         }
     }
 }
 
 /// The machine thread: owns the `Vm` (it is not `Send`), ticks it and answers the editor.
 fn machine_thread(
-    make_machine: impl FnOnce() -> Result<Vm, back_lang::Error>,
+    make_host: impl FnOnce(&Printer) -> Result<Host, String>,
     rx: Receiver<ToVm>,
     tx: Sender<FromVm>,
     printer: Printer,
@@ -187,15 +277,21 @@ fn machine_thread(
     flag_tx: Sender<Result<Arc<AtomicBool>, String>>,
     busy: Arc<AtomicBool>,
 ) {
-    let mut vm = match make_machine() {
-        Ok(vm) => vm,
+    let mut host = match make_host(&printer) {
+        Ok(h) => h,
         Err(e) => {
-            let _ = flag_tx.send(Err(e.render()));
+            let _ = flag_tx.send(Err(e));
             return;
         }
     };
-    vm.set_output(Box::new(PrinterSink { buf: vec![], printer: printer.clone() }));
-    let interrupt = vm.interrupt_handle();
+    let interrupt = match &mut host {
+        Host::One(vm) => {
+            vm.set_output(Box::new(PrinterSink { buf: vec![], printer: printer.clone(), tag: None }));
+            vm.interrupt_handle()
+        }
+        // Ctrl-C with robot machines is the e-stop (robots.md §5.2).
+        Host::Robots { estop, .. } => estop.clone(),
+    };
     let _ = flag_tx.send(Ok(interrupt.clone()));
     let mut session = Session { tx, printer, busy, interrupt, settle_at: None, running: false };
     loop {
@@ -212,34 +308,36 @@ fn machine_thread(
             }
         };
         if let Some(c) = cmd {
-            session.command(&mut vm, c);
+            session.command(&mut host, c);
         }
         if !session.running {
             continue;
         }
         session.busy.store(true, Ordering::Relaxed);
         // Programs this machine sent itself (`sendProgram`) arrive between ticks (§8).
-        for e in vm.deliver_mail() {
-            show(&session.printer, e.render());
+        if let Host::One(vm) = &mut host {
+            for e in vm.deliver_mail() {
+                show(&session.printer, e.render());
+            }
         }
-        let stop = match vm.tick() {
-            Tick::Idle | Tick::Paused => !vm.has_mail(),
+        let stop = match host.tick(&session.printer) {
+            Tick::Idle | Tick::Paused => !host.vm().has_mail(),
             Tick::Yielded | Tick::Budget => false,
             Tick::Waiting(deadline) => {
                 // Sleep until the deadline, but wake for a new line.
-                let dt = (deadline - vm.now()).clamp(0.0, 0.05);
+                let dt = (deadline - host.vm().now()).clamp(0.0, 0.05);
                 if let Ok(c) = rx.recv_timeout(Duration::from_secs_f64(dt)) {
-                    session.command(&mut vm, c);
+                    session.command(&mut host, c);
                 }
                 false
             }
             Tick::Interrupted => {
-                vm.flush();
+                host.vm().flush();
                 show(&session.printer, "interrupted".into());
                 true
             }
             Tick::Error(e) => {
-                vm.flush();
+                host.vm().flush();
                 show(&session.printer, e.render());
                 true
             }
@@ -250,13 +348,13 @@ fn machine_thread(
             // A Ctrl-C that came as the program stopped must not hit the next line.
             session.interrupt.store(false, Ordering::Relaxed);
             if let Ok(mut v) = names.vars.lock() {
-                *v = vm.variable_names().into_iter().map(str::to_string).collect();
+                *v = host.vm().variable_names().into_iter().map(str::to_string).collect();
             }
         }
         if let Some(at) = session.settle_at {
             if stop || Instant::now() >= at {
                 session.settle_at = None;
-                let _ = session.tx.send(FromVm::Settled(stack_line(&vm)));
+                let _ = session.tx.send(FromVm::Settled(stack_line(host.vm())));
             }
         }
     }
@@ -266,6 +364,7 @@ const REPL_HELP: &str = "\
 Type Back code and press Enter; it runs on top of whatever is running.
   ( word ) help       help for a word        :disasm PROGRAM   show bytecode
   :stacks             data and call stacks   :quit (or Ctrl-D)  leave
+  :machine NAME       talk to another robot machine (with --robot or --config)
   Ctrl-C              interrupt the running program (or clear the line)";
 
 pub fn main(opts: &Options) -> i32 {
@@ -294,7 +393,30 @@ pub fn main(opts: &Options) -> i32 {
     let (flag_tx, flag_rx) = channel();
     let busy = Arc::new(AtomicBool::new(false));
     let (p2, n2, b2, builtins2, no_stdlib) = (printer.clone(), names.clone(), busy.clone(), b.clone(), opts.no_stdlib);
-    let make_machine = move || new_machine(builtins2, no_stdlib);
+    let robot_opts = opts.has_robots().then(|| opts.clone());
+    let focus: Focus = Arc::new(Mutex::new(String::new()));
+    let focus2 = focus.clone();
+    let make_machine = move |printer: &Printer| -> Result<Host, String> {
+        let Some(o) = robot_opts else {
+            return new_machine(builtins2, no_stdlib).map(|vm| Host::One(Box::new(vm))).map_err(|e| e.render());
+        };
+        let mut s = crate::robots::session(&o).map_err(|(m, _)| format!("back: {m}\n"))?;
+        for vm in &mut s.machines {
+            let tag = Some((vm.name().to_string(), focus2.clone()));
+            vm.set_output(Box::new(PrinterSink { buf: vec![], printer: printer.clone(), tag }));
+        }
+        if let Ok(mut f) = focus2.lock() {
+            *f = s.machines[s.focus].name().to_string();
+        }
+        let sim0 = s.time();
+        Ok(Host::Robots {
+            s: Box::new(s),
+            started: Instant::now(),
+            sim0,
+            estop: Arc::new(AtomicBool::new(false)),
+            focus: focus2,
+        })
+    };
     let spawned = std::thread::Builder::new()
         .name("machine".into())
         .stack_size(256 << 20)
@@ -323,8 +445,13 @@ pub fn main(opts: &Options) -> i32 {
     let mut entry: u64 = 0;
     let mut pending = String::new();
     loop {
-        let prompt = if pending.is_empty() { "back> " } else { "....> " };
-        match rl.readline(prompt) {
+        let name = focus.lock().map(|f| f.clone()).unwrap_or_default();
+        let prompt = match (pending.is_empty(), name.is_empty()) {
+            (true, true) => "back> ".to_string(),
+            (true, false) => format!("{name}> "),
+            (false, _) => "....> ".to_string(),
+        };
+        match rl.readline(&prompt) {
             Ok(line) => {
                 // Every typed line goes into the history, REPL commands included.
                 if !line.trim().is_empty() {
@@ -349,6 +476,11 @@ pub fn main(opts: &Options) -> i32 {
                             Ok(l) => print!("{l}"),
                             Err(e) => eprint!("{}", e.render()),
                         }
+                        continue;
+                    }
+                    if let Some(name) = t.strip_prefix(":machine") {
+                        let _ = to_vm.send(ToVm::Focus(name.trim().to_string()));
+                        std::thread::sleep(Duration::from_millis(20));
                         continue;
                     }
                     if t.starts_with(':') {

@@ -396,3 +396,27 @@ fn one_scene_for_every_sim_config() {
     let both = load_configs(&srcs, None, Some("scenes/floor.toml".into())).unwrap();
     assert!(both.iter().all(|c| c.config.sim.as_ref().unwrap().scene.as_deref() == Some("scenes/floor.toml")));
 }
+
+#[test]
+fn no_input_panics() {
+    // Every shipped file with one line left out, and cut short at many points: each either
+    // loads or gives errors, and every error names its file.
+    for (name, text) in SHIPPED_CONFIGS {
+        let lines: Vec<&str> = text.lines().collect();
+        for skip in 0..lines.len() {
+            let t: String =
+                lines.iter().enumerate().filter(|(i, _)| *i != skip).map(|(_, l)| format!("{l}\n")).collect();
+            if let Err(errs) = load(&[("f.toml", &t)]) {
+                assert!(!errs.is_empty() && errs.iter().all(|e| e.message.starts_with("f.toml")), "{name}");
+            }
+        }
+        for cut in (0..text.len()).step_by(13).filter(|c| text.is_char_boundary(*c)) {
+            if let Err(errs) = load(&[("f.toml", &text[..cut])]) {
+                assert!(!errs.is_empty() && errs.iter().all(|e| e.message.starts_with("f.toml")), "{name}");
+            }
+        }
+    }
+    for junk in ["", "=", "[[end_effector]]\n", "name = 1\nkind = []\nbackend = {}\n", "\u{0}", "a.b.c.d = 1"] {
+        assert!(load(&[("f.toml", junk)]).is_err(), "{junk:?}");
+    }
+}

@@ -12,9 +12,11 @@ use std::sync::Arc;
 const DOG: Needs = Needs::KindCap(Kind::Aibo, Capability::Gait);
 
 fn gait(ctx: &Ctx, r: &RobotRef) -> Result<Arc<dyn Gait>, RuntimeError> {
-    r.borrow().handles.gait.clone().ok_or_else(|| {
-        fail(ctx, RobotError::NoCapability { config: r.borrow().name(), capability: "gait".into() })
-    })
+    r.borrow()
+        .handles
+        .gait
+        .clone()
+        .ok_or_else(|| fail(ctx, RobotError::NoCapability { config: r.borrow().name(), capability: "gait".into() }))
 }
 
 /// An intended joint value, checked against its limits.
@@ -122,15 +124,23 @@ fn accel(ctx: &mut Ctx, r: &RobotRef, k: usize) -> Result<(), RuntimeError> {
 macro_rules! joint_words {
     ($j:literal, $name:literal) => {
         [
-            w(concat!("dog", $name, "To"), "( deg -- )", DOG, concat!("intended ", $name, " := deg (limits checked)"), |c, r| {
-                joint_to(c, r, $j, false)
-            }),
+            w(
+                concat!("dog", $name, "To"),
+                "( deg -- )",
+                DOG,
+                concat!("intended ", $name, " := deg (limits checked)"),
+                |c, r| joint_to(c, r, $j, false),
+            ),
             w(concat!("dog", $name, "By"), "( deg -- )", DOG, concat!("intended ", $name, " += deg"), |c, r| {
                 joint_to(c, r, $j, true)
             }),
-            w(concat!("dog", $name, "Up"), "( -- )", DOG, concat!("intended ", $name, " += pose grid (2°)"), |c, r| {
-                joint_step(c, r, $j, 1.0)
-            }),
+            w(
+                concat!("dog", $name, "Up"),
+                "( -- )",
+                DOG,
+                concat!("intended ", $name, " += pose grid (2°)"),
+                |c, r| joint_step(c, r, $j, 1.0),
+            ),
             w(concat!("dog", $name, "Down"), "( -- )", DOG, concat!("intended ", $name, " -= pose grid"), |c, r| {
                 joint_step(c, r, $j, -1.0)
             }),
@@ -221,12 +231,16 @@ pub const WORDS: &[RobotWord] = &[
         r.borrow_mut().aibo_intended = p;
         Ok(())
     }),
-    w("dogMotorsOff", "( -- )", DOG, "motors off (the gait stops)", |c, r| gait(c, r)?.set_motors(false).map_err(|e| fail(c, e))),
+    w("dogMotorsOff", "( -- )", DOG, "motors off (the gait stops)", |c, r| {
+        gait(c, r)?.set_motors(false).map_err(|e| fail(c, e))
+    }),
     w("dogStop", "( -- )", DOG, "stop walking and hold", |c, r| gait(c, r)?.stop().map_err(|e| fail(c, e))),
     w("dogStandUp", "( -- )", DOG, "intended := the stand posture, then send", |c, r| posture(c, r, STAND)),
     w("dogSitDown", "( -- )", DOG, "intended := the sit posture, then send", |c, r| posture(c, r, SIT)),
     w("dogLayDown", "( -- )", DOG, "intended := the lying posture, then send", |c, r| posture(c, r, LAY)),
-    w("dogWalkSeconds", "( s -- )", DOG, "walk for |s| seconds (negative = back), no wait", |c, r| walk(c, r, false, None)),
+    w("dogWalkSeconds", "( s -- )", DOG, "walk for |s| seconds (negative = back), no wait", |c, r| {
+        walk(c, r, false, None)
+    }),
     w("dogTurnSeconds", "( s -- )", DOG, "turn for |s| seconds (positive = counter-clockwise), no wait", |c, r| {
         walk(c, r, true, None)
     }),
@@ -234,21 +248,35 @@ pub const WORDS: &[RobotWord] = &[
         let k = seconds_per(r, "walk");
         walk(c, r, false, Some(k))
     }),
-    w("dogTurnRadians", "( r -- )", DOG, "turn r radians (r/(2π)·10 s, positive = counter-clockwise), no wait", |c, r| {
-        let k = seconds_per(r, "turn");
-        walk(c, r, true, Some(k))
-    }),
+    w(
+        "dogTurnRadians",
+        "( r -- )",
+        DOG,
+        "turn r radians (r/(2π)·10 s, positive = counter-clockwise), no wait",
+        |c, r| {
+            let k = seconds_per(r, "turn");
+            walk(c, r, true, Some(k))
+        },
+    ),
     w("dogStopWalkTurn", "( -- )", DOG, "stop the gait", |c, r| gait(c, r)?.stop().map_err(|e| fail(c, e))),
-    w("dogWaitUntilGaitDone", "( -- )", DOG, "park until the gait ends (300 s)", |c, _| start_wait(c, Wait::GaitDone, 300.0)),
-    w("dogComeToStop", "( -- )", DOG, "park until the gait is done and every joint is within 1° of intended (10 s)", |c, _| {
-        start_wait(c, Wait::DogStill, 10.0)
+    w("dogWaitUntilGaitDone", "( -- )", DOG, "park until the gait ends (300 s)", |c, _| {
+        start_wait(c, Wait::GaitDone, 300.0)
     }),
+    w(
+        "dogComeToStop",
+        "( -- )",
+        DOG,
+        "park until the gait is done and every joint is within 1° of intended (10 s)",
+        |c, _| start_wait(c, Wait::DogStill, 10.0),
+    ),
     w("dogBodyPose", "( -- pose )", DOG, "body pose in odom, dead-reckoned from the gait", |c, r| {
         let p = gait(c, r)?.body_pose().map_err(|e| fail(c, e))?;
         c.push(pose_value(&p));
         Ok(())
     }),
-    w("dogDistanceNearSnout", "( -- m )", DOG, "near snout IR (0.05–0.5 m)", |c, r| range(c, r, AiboRange::NearSnout)),
+    w("dogDistanceNearSnout", "( -- m )", DOG, "near snout IR (0.05–0.5 m)", |c, r| {
+        range(c, r, AiboRange::NearSnout)
+    }),
     w("dogDistanceFarSnout", "( -- m )", DOG, "far snout IR (0.2–1.5 m)", |c, r| range(c, r, AiboRange::FarSnout)),
     w("dogDistanceChest", "( -- m )", DOG, "chest IR (0.1–0.9 m)", |c, r| range(c, r, AiboRange::Chest)),
     w("dogAccelerometerX", "( -- m/s² )", DOG, "accelerometer x (body frame, forward)", |c, r| accel(c, r, 0)),

@@ -17,8 +17,10 @@ pub trait Display: Send + Sync {
 
 impl SimPart {
     fn display<R>(&self, f: impl FnOnce(&mut DisplayState) -> R) -> Result<R, RobotError> {
-        let mut w =
-            self.world().lock().map_err(|_| RobotError::Connection(format!("the simulator of `{}` stopped", self.config)))?;
+        let mut w = self
+            .world()
+            .lock()
+            .map_err(|_| RobotError::Connection(format!("the simulator of `{}` stopped", self.config)))?;
         Ok(f(&mut w.display))
     }
 }

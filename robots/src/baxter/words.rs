@@ -62,10 +62,16 @@ pub const WORDS: &[RobotWord] = &[
     w("switchSonarLed", "( value led -- )", BAXTER, "one sonar LED: value 0|1, led 0..11", |c, r| {
         let (v, led) = c.check(2, "two integers", |a| Some((a[0].as_int()?, a[1].as_int()?)))?;
         if !(0..=1).contains(&v) {
-            return Err(fail(c, RobotError::OutOfRange { what: "value".into(), value: v as f64, range: "0..1".into() }));
+            return Err(fail(
+                c,
+                RobotError::OutOfRange { what: "value".into(), value: v as f64, range: "0..1".into() },
+            ));
         }
         if !(0..=11).contains(&led) {
-            return Err(fail(c, RobotError::OutOfRange { what: "led".into(), value: led as f64, range: "0..11".into() }));
+            return Err(fail(
+                c,
+                RobotError::OutOfRange { what: "led".into(), value: led as f64, range: "0..11".into() },
+            ));
         }
         let d = display(c, r)?;
         let bits = d.state().map_err(|e| fail(c, e))?.sonar_leds;
@@ -74,25 +80,35 @@ pub const WORDS: &[RobotWord] = &[
         c.drop_args(2);
         Ok(())
     }),
-    w("silenceSonar", "( -- )", BAXTER, "sonar off", |c, r| display(c, r)?.set_sonar_enabled(false).map_err(|e| fail(c, e))),
-    w("unSilenceSonar", "( -- )", BAXTER, "sonar on", |c, r| display(c, r)?.set_sonar_enabled(true).map_err(|e| fail(c, e))),
+    w("silenceSonar", "( -- )", BAXTER, "sonar off", |c, r| {
+        display(c, r)?.set_sonar_enabled(false).map_err(|e| fail(c, e))
+    }),
+    w("unSilenceSonar", "( -- )", BAXTER, "sonar on", |c, r| {
+        display(c, r)?.set_sonar_enabled(true).map_err(|e| fail(c, e))
+    }),
     w("happyFace", "( -- )", BAXTER, "show the shipped happy face", |c, r| face(c, r, "happy")),
     w("sadFace", "( -- )", BAXTER, "show the shipped sad face", |c, r| face(c, r, "sad")),
     w("neutralFace", "( -- )", BAXTER, "show the shipped neutral face", |c, r| face(c, r, "neutral")),
     w("blankFace", "( -- )", BAXTER, "show a blank face", |c, r| face(c, r, "blank")),
-    w("publishImageFileToFace", "( \"file\" -- )", BAXTER, "show a PNG file on the face screen (scaled to 1024×600)", |c, r| {
-        let file = c.check(1, "a file name", |a| a[0].as_str().map(str::to_string))?;
-        let img = image::ImageReader::open(&file)
-            .map_err(|e| c.error(format!("cannot open `{file}`: {e}")))?
-            .with_guessed_format()
-            .map_err(|e| c.error(format!("cannot read `{file}`: {e}")))?
-            .decode()
-            .map_err(|e| c.error(format!("`{file}` is not an image this build reads (PNG): {e}")))?;
-        let shown = format!("file {file} ({}x{} scaled to 1024x600)", img.width(), img.height());
-        face(c, r, &shown)?;
-        c.drop_args(1);
-        Ok(())
-    }),
+    w(
+        "publishImageFileToFace",
+        "( \"file\" -- )",
+        BAXTER,
+        "show a PNG file on the face screen (scaled to 1024×600)",
+        |c, r| {
+            let file = c.check(1, "a file name", |a| a[0].as_str().map(str::to_string))?;
+            let img = image::ImageReader::open(&file)
+                .map_err(|e| c.error(format!("cannot open `{file}`: {e}")))?
+                .with_guessed_format()
+                .map_err(|e| c.error(format!("cannot read `{file}`: {e}")))?
+                .decode()
+                .map_err(|e| c.error(format!("`{file}` is not an image this build reads (PNG): {e}")))?;
+            let shown = format!("file {file} ({}x{} scaled to 1024x600)", img.width(), img.height());
+            face(c, r, &shown)?;
+            c.drop_args(1);
+            Ok(())
+        },
+    ),
     w("publishWristViewToFace", "( -- )", BAXTER, "show the latest wrist camera frame", |c, r| {
         let cam = r.borrow().handles.camera.clone();
         let Some(cam) = cam else {

@@ -52,7 +52,8 @@ pub fn in_range(what: &str, v: f64, lo: f64, hi: f64, open_low: bool) -> Result<
     if ok {
         Ok(v)
     } else {
-        let range = if open_low { format!("({}, {}]", num(lo), num(hi)) } else { format!("[{}, {}]", num(lo), num(hi)) };
+        let range =
+            if open_low { format!("({}, {}]", num(lo), num(hi)) } else { format!("[{}, {}]", num(lo), num(hi)) };
         Err(RobotError::OutOfRange { what: what.to_string(), value: v, range })
     }
 }
@@ -107,7 +108,9 @@ impl LimitedEndEffector {
                 let (r, pch, _) = pose.rotation.euler_angles();
                 let (r0, p0, _) = current.rotation.euler_angles();
                 let planar = self.inner.dof() == Dof::Planar;
-                if (r - r0).abs() > 1e-9 || (pch - p0).abs() > 1e-9 || (planar && (t.z - current.translation.z).abs() > 1e-9)
+                if (r - r0).abs() > 1e-9
+                    || (pch - p0).abs() > 1e-9
+                    || (planar && (t.z - current.translation.z).abs() > 1e-9)
                 {
                     return Err(RobotError::BadState {
                         config: cfg.clone(),
@@ -263,7 +266,11 @@ impl Arm for LimitedArm {
         }
         let names = self.inner.joint_names();
         if joints.len() != self.limits.len() {
-            return Err(RobotError::Config(format!("{} joint values given, {} needed", joints.len(), self.limits.len())));
+            return Err(RobotError::Config(format!(
+                "{} joint values given, {} needed",
+                joints.len(),
+                self.limits.len()
+            )));
         }
         for ((q, (lo, hi)), name) in joints.iter().zip(&self.limits).zip(&names) {
             finite(name, *q)?;
@@ -476,7 +483,10 @@ impl LimitedGait {
         if self.inner.motors()? {
             Ok(())
         } else {
-            Err(RobotError::BadState { config: self.config.clone(), detail: "has its motors off; run dogMotorsOn first".into() })
+            Err(RobotError::BadState {
+                config: self.config.clone(),
+                detail: "has its motors off; run dogMotorsOn first".into(),
+            })
         }
     }
     fn ready_to_walk(&self, seconds: f64) -> Result<(), RobotError> {

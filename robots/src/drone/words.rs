@@ -12,9 +12,11 @@ const PIDRONE: Needs = Needs::KindCap(Kind::Pidrone, Capability::Flight);
 const ARDRONE: Needs = Needs::KindCap(Kind::Ardrone, Capability::Flight);
 
 fn flight(ctx: &Ctx, r: &RobotRef) -> Result<Arc<dyn Flight>, RuntimeError> {
-    r.borrow().handles.flight.clone().ok_or_else(|| {
-        fail(ctx, RobotError::NoCapability { config: r.borrow().name(), capability: "flight".into() })
-    })
+    r.borrow()
+        .handles
+        .flight
+        .clone()
+        .ok_or_else(|| fail(ctx, RobotError::NoCapability { config: r.borrow().name(), capability: "flight".into() }))
 }
 
 fn arm(c: &mut Ctx, r: &RobotRef) -> Result<(), RuntimeError> {
@@ -42,11 +44,17 @@ pub const WORDS: &[RobotWord] = &[
     w("disarmMotors", "( -- )", FLIGHT, "ARMED → DISARMED; refused while airborne (land first)", disarm),
     w("takeoff", "( -- )", FLIGHT, "climb to takeoff_height at climb_rate; parks until FLYING (10 s)", takeoff),
     w("land", "( -- )", FLIGHT, "descend at descent_rate; parks until on the floor (20 s); state ARMED", land),
-    w("flightState", "( -- \"FLYING\" )", FLIGHT, "DISARMED, ARMED, TAKING_OFF, FLYING, LANDING or EMERGENCY", |c, r| {
-        let s = flight(c, r)?.flight_state().map_err(|e| fail(c, e))?;
-        c.push(back_lang::Value::str(s.name()));
-        Ok(())
-    }),
+    w(
+        "flightState",
+        "( -- \"FLYING\" )",
+        FLIGHT,
+        "DISARMED, ARMED, TAKING_OFF, FLYING, LANDING or EMERGENCY",
+        |c, r| {
+            let s = flight(c, r)?.flight_state().map_err(|e| fail(c, e))?;
+            c.push(back_lang::Value::str(s.name()));
+            Ok(())
+        },
+    ),
     w("piDroneArm", "( -- )", PIDRONE, "pidrone name of armMotors", arm),
     w("piDroneDisarm", "( -- )", PIDRONE, "pidrone name of disarmMotors", disarm),
     w("piDroneResetTransform", "( -- )", PIDRONE, "re-zero odom at the current x, y, yaw", |c, r| {
@@ -57,9 +65,13 @@ pub const WORDS: &[RobotWord] = &[
     }),
     w("arDroneTakeoff", "( -- )", ARDRONE, "ardrone name of takeoff (arms implicitly)", takeoff),
     w("arDroneLand", "( -- )", ARDRONE, "ardrone name of land", land),
-    w("arDroneReset", "( -- )", ARDRONE, "emergency: FLYING → EMERGENCY (motors cut, it drops); EMERGENCY → DISARMED", |c, r| {
-        flight(c, r)?.reset().map_err(|e| fail(c, e))
-    }),
+    w(
+        "arDroneReset",
+        "( -- )",
+        ARDRONE,
+        "emergency: FLYING → EMERGENCY (motors cut, it drops); EMERGENCY → DISARMED",
+        |c, r| flight(c, r)?.reset().map_err(|e| fail(c, e)),
+    ),
 ];
 
 /// `DronePack`: the flight words.

@@ -43,7 +43,11 @@ fn speed(c: &Config, linear: f64, angular: f64) -> SpeedLimits {
 
 /// The config's `home` pose (identity at the origin when it has none).
 pub fn home(c: &Config) -> Isometry3<f64> {
-    c.end_effector.as_ref().and_then(|e| e.home).and_then(|p| isometry_from_pose(&p)).unwrap_or_else(Isometry3::identity)
+    c.end_effector
+        .as_ref()
+        .and_then(|e| e.home)
+        .and_then(|p| isometry_from_pose(&p))
+        .unwrap_or_else(Isometry3::identity)
 }
 
 fn camera(c: &Config, name: &str) -> Option<CameraSim> {
@@ -103,7 +107,9 @@ fn arm(cfg: &RobotConfig, kind: ArmKind, side: Side, lift: f64) -> ArmSim {
             1.5,
             0.07,
         ),
-        ArmKind::Pr2 => (crate::pr2::arm_chain(side, lift), crate::pr2::NEUTRAL.to_vec(), vec![2.0; 7], 0.4, 1.5, 0.086),
+        ArmKind::Pr2 => {
+            (crate::pr2::arm_chain(side, lift), crate::pr2::NEUTRAL.to_vec(), vec![2.0; 7], 0.4, 1.5, 0.086)
+        }
     };
     // `[joints]` tightens the hardware limits.
     if let Some(j) = &c.joints {
@@ -161,9 +167,10 @@ pub fn build(
         let c = &cfg.config;
         let n = world.parts.len();
         let (robot, model) = match (cfg.kind, cfg.part) {
-            (Kind::Baxter, _) => {
-                (RobotId::Baxter, PartModel::Arm(Box::new(arm(cfg, ArmKind::Baxter, cfg.side.unwrap_or(Side::Left), 0.0))))
-            }
+            (Kind::Baxter, _) => (
+                RobotId::Baxter,
+                PartModel::Arm(Box::new(arm(cfg, ArmKind::Baxter, cfg.side.unwrap_or(Side::Left), 0.0))),
+            ),
             (Kind::Pr2, Some(Pr2Part::LeftArm | Pr2Part::RightArm)) => {
                 (RobotId::Pr2, PartModel::Arm(Box::new(arm(cfg, ArmKind::Pr2, cfg.side.unwrap_or(Side::Left), lift))))
             }
@@ -179,7 +186,9 @@ pub fn build(
                     }),
                 )
             }
-            (Kind::Pr2, Some(Pr2Part::Head)) => (RobotId::Pr2, PartModel::Head(head(c, (-2.7, 2.7), Some((-0.37, 1.29)), 2.0))),
+            (Kind::Pr2, Some(Pr2Part::Head)) => {
+                (RobotId::Pr2, PartModel::Head(head(c, (-2.7, 2.7), Some((-0.37, 1.29)), 2.0)))
+            }
             (Kind::Pr2, Some(Pr2Part::Torso)) => {
                 let t = c.torso.clone().unwrap_or_default();
                 let [lo, hi] = t.range.unwrap_or([crate::pr2::TORSO_LIFT_RANGE.0, crate::pr2::TORSO_LIFT_RANGE.1]);
@@ -237,7 +246,10 @@ pub fn build(
                             reading: None,
                             stamp: 0.0,
                         }),
-                        camera: cfg.has(Capability::Camera).then(|| camera(c, &format!("{}_camera", cfg.name()))).flatten(),
+                        camera: cfg
+                            .has(Capability::Camera)
+                            .then(|| camera(c, &format!("{}_camera", cfg.name())))
+                            .flatten(),
                         position_hold: true,
                         odom: Isometry3::identity(),
                         fall_speed: 1.0,
@@ -248,7 +260,11 @@ pub fn build(
         let idx = world.add_part(cfg.name(), robot, model);
         let head_idx = if cfg.kind == Kind::Baxter && cfg.has(Capability::Head) {
             Some(*baxter_head.get_or_insert_with(|| {
-                world.add_part("baxter_head", RobotId::Baxter, PartModel::Head(head(c, crate::baxter::HEAD_PAN_LIMITS, None, 1.5)))
+                world.add_part(
+                    "baxter_head",
+                    RobotId::Baxter,
+                    PartModel::Head(head(c, crate::baxter::HEAD_PAN_LIMITS, None, 1.5)),
+                )
             }))
         } else if cfg.part == Some(Pr2Part::Head) {
             Some(idx)
@@ -258,11 +274,8 @@ pub fn build(
         parts.push((idx, head_idx));
     }
     let world = Arc::new(Mutex::new(world));
-    let handles = configs
-        .iter()
-        .zip(parts)
-        .map(|(cfg, (idx, head_idx))| handles(cfg, &world, idx, head_idx, &estop))
-        .collect();
+    let handles =
+        configs.iter().zip(parts).map(|(cfg, (idx, head_idx))| handles(cfg, &world, idx, head_idx, &estop)).collect();
     (world, handles)
 }
 
@@ -295,7 +308,8 @@ fn handles(
     let has = |k| cfg.has(k);
     let arm: Option<Arc<dyn crate::capability::Arm>> = has(Capability::Arm).then(|| {
         let limits = crate::capability::Arm::joint_limits(&part);
-        Arc::new(LimitedArm::new(Arc::new(part.clone()), limits, estop.clone(), &name)) as Arc<dyn crate::capability::Arm>
+        Arc::new(LimitedArm::new(Arc::new(part.clone()), limits, estop.clone(), &name))
+            as Arc<dyn crate::capability::Arm>
     });
     let flight: Option<Arc<dyn crate::capability::Flight>> = has(Capability::Flight).then(|| {
         Arc::new(LimitedFlight {
@@ -327,16 +341,19 @@ fn handles(
         end_effector,
         arm,
         gripper: has(Capability::Gripper).then(|| {
-            Arc::new(LimitedGripper { inner: Arc::new(part.clone()), estop: estop.clone() }) as Arc<dyn crate::capability::Gripper>
+            Arc::new(LimitedGripper { inner: Arc::new(part.clone()), estop: estop.clone() })
+                as Arc<dyn crate::capability::Gripper>
         }),
         range: has(Capability::Range).then(|| Arc::new(part.clone()) as Arc<dyn crate::capability::RangeSensor>),
         camera: has(Capability::Camera).then(|| Arc::new(part.clone()) as Arc<dyn crate::capability::Camera>),
         head,
         base: has(Capability::Base).then(|| {
-            Arc::new(LimitedBase { inner: Arc::new(part.clone()), estop: estop.clone() }) as Arc<dyn crate::capability::MobileBase>
+            Arc::new(LimitedBase { inner: Arc::new(part.clone()), estop: estop.clone() })
+                as Arc<dyn crate::capability::MobileBase>
         }),
         torso: has(Capability::Torso).then(|| {
-            Arc::new(LimitedTorso { inner: Arc::new(part.clone()), estop: estop.clone() }) as Arc<dyn crate::capability::Torso>
+            Arc::new(LimitedTorso { inner: Arc::new(part.clone()), estop: estop.clone() })
+                as Arc<dyn crate::capability::Torso>
         }),
         gait: has(Capability::Gait).then(|| {
             Arc::new(LimitedGait {

@@ -237,7 +237,10 @@ impl Arm for SimPart {
         // Solving can take a few milliseconds: do it on a copy, outside the world's lock.
         let (chain, joints, neutral) = self.arm(|a, _| (a.chain.clone(), a.joints.clone(), a.neutral.clone()))?;
         let p = crate::kinematics::IkParams::default();
-        Ok(crate::kinematics::solve_from_seeds(&chain, pose, Some(&joints), &neutral, &p).ok().flatten().map(|s| s.joints))
+        Ok(crate::kinematics::solve_from_seeds(&chain, pose, Some(&joints), &neutral, &p)
+            .ok()
+            .flatten()
+            .map(|s| s.joints))
     }
 }
 
@@ -290,7 +293,15 @@ impl Camera for SimPart {
             PartModel::Drone(d) => d.camera.as_ref().map(|c| c.model.clone()),
             _ => None,
         })
-        .unwrap_or(CameraModel { width: 0, height: 0, mu: [0.0; 2], kappa: [0.0; 2], center: [0.0; 2], crop: [0.0; 2], r: [[1.0, 0.0], [0.0, 1.0]] })
+        .unwrap_or(CameraModel {
+            width: 0,
+            height: 0,
+            mu: [0.0; 2],
+            kappa: [0.0; 2],
+            center: [0.0; 2],
+            crop: [0.0; 2],
+            r: [[1.0, 0.0], [0.0, 1.0]],
+        })
     }
     fn hand_offset(&self) -> Result<Pose, RobotError> {
         self.camera(|c| c.hand_offset)

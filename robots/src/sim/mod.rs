@@ -11,8 +11,8 @@ mod parts;
 mod scene;
 mod world;
 
-pub use build::{build, home, thresholds};
 pub use aibo::{AiboSim, GaitCommand, IR_LIMITS};
+pub use build::{build, home, thresholds};
 pub use clock::{SimClock, DT, DT_NS};
 pub use drone::DroneSim;
 pub use handles::SimPart;

@@ -97,9 +97,9 @@ impl FrameRenderer for FlatRenderer {
                 if d.z.abs() > 1e-12 {
                     let t = (scene.surface_z - origin.z) / d.z;
                     let p = origin + d * t;
-                    let inside = scene.extent.is_none_or(|[[x0, x1], [y0, y1]]| {
-                        (x0..=x1).contains(&p.x) && (y0..=y1).contains(&p.y)
-                    });
+                    let inside = scene
+                        .extent
+                        .is_none_or(|[[x0, x1], [y0, y1]]| (x0..=x1).contains(&p.x) && (y0..=y1).contains(&p.y));
                     if t > 0.0 && inside {
                         best = (t, scene.surface_color);
                     }
@@ -150,7 +150,12 @@ impl SimWorld {
             events: vec![],
             traces: vec![],
             range_log: vec![],
-            display: DisplayState { sonar_enabled: true, face: "neutral".into(), fan: "auto".into(), ..Default::default() },
+            display: DisplayState {
+                sonar_enabled: true,
+                face: "neutral".into(),
+                fan: "auto".into(),
+                ..Default::default()
+            },
             tracing: true,
             renderer: Arc::new(FlatRenderer),
             rng,

@@ -58,7 +58,10 @@ fn joint_index(ctx: &mut Ctx, robot: &RobotRef) -> Result<(Arc<dyn Arm>, usize),
     let n = a.joint_names().len();
     let i = ctx.check(1, "an integer", |v| v[0].as_int())?;
     if i < 0 || i as usize >= n {
-        return Err(fail(ctx, RobotError::OutOfRange { what: "joint index".into(), value: i as f64, range: format!("0..{}", n - 1) }));
+        return Err(fail(
+            ctx,
+            RobotError::OutOfRange { what: "joint index".into(), value: i as f64, range: format!("0..{}", n - 1) },
+        ));
     }
     ctx.drop_args(1);
     Ok((a, i as usize))
@@ -69,15 +72,23 @@ fn command_gripper(ctx: &mut Ctx, robot: &RobotRef, percent: f64) -> Result<(), 
 }
 
 pub const WORDS: &[RobotWord] = &[
-    w("setControlModeAngles", "( -- )", ARM, "Joints mode: joint targets are commanded, the pose target is their FK", |c, r| {
-        arm(c, r)?.set_control_mode(ControlMode::Joints).map_err(|e| fail(c, e))
-    }),
+    w(
+        "setControlModeAngles",
+        "( -- )",
+        ARM,
+        "Joints mode: joint targets are commanded, the pose target is their FK",
+        |c, r| arm(c, r)?.set_control_mode(ControlMode::Joints).map_err(|e| fail(c, e)),
+    ),
     w("setControlModeEePosition", "( -- )", ARM, "Pose mode (the default), target := true pose", |c, r| {
         arm(c, r)?.set_control_mode(ControlMode::Pose).map_err(|e| fail(c, e))
     }),
-    w("moveJointsToAngles", "( a0 … a6 -- )", ARM, "joint targets := the angles (rad, a0 pushed first); Joints mode only", |c, r| {
-        move_joints(c, r, false)
-    }),
+    w(
+        "moveJointsToAngles",
+        "( a0 … a6 -- )",
+        ARM,
+        "joint targets := the angles (rad, a0 pushed first); Joints mode only",
+        |c, r| move_joints(c, r, false),
+    ),
     w("moveJointsByAngles", "( a0 … a6 -- )", ARM, "joint targets += the angles (rad); Joints mode only", |c, r| {
         move_joints(c, r, true)
     }),
@@ -131,52 +142,78 @@ pub const WORDS: &[RobotWord] = &[
         c.push_bool(s.value.gripping);
         Ok(())
     }),
-    w("waitUntilGripperNotMoving", "( -- )", GRIPPER, "wait for a fresh gripper sample, then until still for 0.25 s (5 s)", |c, r| {
-        let t = r.borrow().timeout("gripper_wait");
-        wait::start(c, Wait::GripperStill, t, -1.0, 0.0)
-    }),
+    w(
+        "waitUntilGripperNotMoving",
+        "( -- )",
+        GRIPPER,
+        "wait for a fresh gripper sample, then until still for 0.25 s (5 s)",
+        |c, r| {
+            let t = r.borrow().timeout("gripper_wait");
+            wait::start(c, Wait::GripperStill, t, -1.0, 0.0)
+        },
+    ),
     w("setGripperMovingForce", "( percent -- )", GRIPPER, "the moving force, 0..100", |c, r| {
         let v = c.check(1, "a number", |a| a[0].as_f64())?;
         gripper(c, r)?.set_moving_force(v).map_err(|e| fail(c, e))?;
         c.drop_args(1);
         Ok(())
     }),
-    w("waitForTugThenOpenGripper", "( -- )", GRIPPER, "ARMED, park until someone pulls the arm off its target, then open", |c, r| {
-        let ee = r.borrow().handles.end_effector.clone();
-        let Some(ee) = ee else { return Err(missing(c, r, "end-effector")) };
-        ee.arm_tug().map_err(|e| fail(c, e))?;
-        wait::start(c, Wait::Tug, f64::INFINITY, 0.0, 0.0)
-    }),
-    w("eeRange", "( -- m )", RANGE, "the last range reading; eeRangeMaxValue (65.535) when nothing is in range", |c, r| {
-        let rs = range(c, r)?;
-        let v = rs.reading().map_err(|e| fail(c, e))?;
-        let out = v.value.range.unwrap_or(rs.out_of_range_value());
-        if let Some(sim) = r.borrow().handles.sim.clone() {
-            if let Ok(mut w) = sim.world().lock() {
-                let t = w.time();
-                w.range_log.push((t, sim_name(r), out));
+    w(
+        "waitForTugThenOpenGripper",
+        "( -- )",
+        GRIPPER,
+        "ARMED, park until someone pulls the arm off its target, then open",
+        |c, r| {
+            let ee = r.borrow().handles.end_effector.clone();
+            let Some(ee) = ee else { return Err(missing(c, r, "end-effector")) };
+            ee.arm_tug().map_err(|e| fail(c, e))?;
+            wait::start(c, Wait::Tug, f64::INFINITY, 0.0, 0.0)
+        },
+    ),
+    w(
+        "eeRange",
+        "( -- m )",
+        RANGE,
+        "the last range reading; eeRangeMaxValue (65.535) when nothing is in range",
+        |c, r| {
+            let rs = range(c, r)?;
+            let v = rs.reading().map_err(|e| fail(c, e))?;
+            let out = v.value.range.unwrap_or(rs.out_of_range_value());
+            if let Some(sim) = r.borrow().handles.sim.clone() {
+                if let Ok(mut w) = sim.world().lock() {
+                    let t = w.time();
+                    w.range_log.push((t, sim_name(r), out));
+                }
             }
-        }
-        c.push_double(out);
-        Ok(())
-    }),
+            c.push_double(out);
+            Ok(())
+        },
+    ),
     w("eeRangeMaxValue", "( -- m )", RANGE, "the out-of-range value (65.535)", |c, r| {
         let v = range(c, r)?.out_of_range_value();
         c.push_double(v);
         Ok(())
     }),
-    w("setTable", "( -- )", RANGE, "measure the table: straight down, average the range over 0.5 s, currentTableZ := mean − true pz", |c, r| {
-        range(c, r)?;
-        let ee = r.borrow().handles.end_effector.clone();
-        let Some(ee) = ee else { return Err(missing(c, r, "end-effector")) };
-        let t = ee.true_pose().map_err(|e| fail(c, e))?.value;
-        let down = t.rotation * nalgebra::Vector3::z();
-        let tilt = down.angle(&-nalgebra::Vector3::z());
-        if tilt > 0.1 {
-            return Err(c.error(format!("the end effector is tilted {tilt:.3} rad from straight down (at most 0.1)")));
-        }
-        wait::start(c, Wait::SetTable, 5.0, 0.0, 0.0)
-    }),
+    w(
+        "setTable",
+        "( -- )",
+        RANGE,
+        "measure the table: straight down, average the range over 0.5 s, currentTableZ := mean − true pz",
+        |c, r| {
+            range(c, r)?;
+            let ee = r.borrow().handles.end_effector.clone();
+            let Some(ee) = ee else { return Err(missing(c, r, "end-effector")) };
+            let t = ee.true_pose().map_err(|e| fail(c, e))?.value;
+            let down = t.rotation * nalgebra::Vector3::z();
+            let tilt = down.angle(&-nalgebra::Vector3::z());
+            if tilt > 0.1 {
+                return Err(
+                    c.error(format!("the end effector is tilted {tilt:.3} rad from straight down (at most 0.1)"))
+                );
+            }
+            wait::start(c, Wait::SetTable, 5.0, 0.0, 0.0)
+        },
+    ),
     w("trueCameraPose", "( -- pose )", CAMERA, "true EE pose ∘ hand camera offset", |c, r| {
         let cam = camera(c, r)?;
         let ee = r.borrow().handles.end_effector.clone();
@@ -198,11 +235,17 @@ pub const WORDS: &[RobotWord] = &[
         c.drop_args(1);
         Ok(())
     }),
-    w("waitUntilImageCallbackReceived", "( -- )", CAMERA, "wait for a camera frame newer than the call (5 s)", |c, r| {
-        camera(c, r)?.set_subscribed(true).map_err(|e| fail(c, e))?;
-        let t = r.borrow().timeout("fresh");
-        wait::start(c, Wait::ImageFresh, t, 0.0, 0.0)
-    }),
+    w(
+        "waitUntilImageCallbackReceived",
+        "( -- )",
+        CAMERA,
+        "wait for a camera frame newer than the call (5 s)",
+        |c, r| {
+            camera(c, r)?.set_subscribed(true).map_err(|e| fail(c, e))?;
+            let t = r.borrow().timeout("fresh");
+            wait::start(c, Wait::ImageFresh, t, 0.0, 0.0)
+        },
+    ),
 ];
 
 fn sim_name(r: &RobotRef) -> String {

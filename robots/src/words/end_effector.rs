@@ -19,10 +19,7 @@ fn ee(robot: &RobotRef) -> Option<Arc<dyn EndEffector>> {
 /// The end effector (the table's `needs` has checked it is there).
 fn the_ee(ctx: &Ctx, robot: &RobotRef) -> Result<Arc<dyn EndEffector>, RuntimeError> {
     ee(robot).ok_or_else(|| {
-        fail(
-            ctx,
-            RobotError::NoCapability { config: robot.borrow().name(), capability: "end-effector".into() },
-        )
+        fail(ctx, RobotError::NoCapability { config: robot.borrow().name(), capability: "end-effector".into() })
     })
 }
 
@@ -183,16 +180,24 @@ macro_rules! speed {
 }
 macro_rules! named {
     ($name:literal, $key:literal) => {
-        w($name, "( -- )", EE, concat!("target := the config's `", $key, "` pose, then waitUntilAtCurrentPosition"), |c, r| {
-            assume_named(c, r, $key)
-        })
+        w(
+            $name,
+            "( -- )",
+            EE,
+            concat!("target := the config's `", $key, "` pose, then waitUntilAtCurrentPosition"),
+            |c, r| assume_named(c, r, $key),
+        )
     };
 }
 macro_rules! reg {
     ($save:literal, $move:literal, $n:literal) => {
         [
-            w($save, "( -- )", EE, concat!("register ", stringify!($n), " := the target"), |c, r| register(c, r, $n - 1, true)),
-            w($move, "( -- )", EE, concat!("target := register ", stringify!($n)), |c, r| register(c, r, $n - 1, false)),
+            w($save, "( -- )", EE, concat!("register ", stringify!($n), " := the target"), |c, r| {
+                register(c, r, $n - 1, true)
+            }),
+            w($move, "( -- )", EE, concat!("target := register ", stringify!($n)), |c, r| {
+                register(c, r, $n - 1, false)
+            }),
         ]
     };
 }
@@ -292,17 +297,27 @@ pub const WORDS: &[RobotWord] = &[
     grid!("setGridSizeMedium", 0.005),
     grid!("setGridSizeFine", 0.0025),
     grid!("setGridSizeVeryFine", 0.00125),
-    w("waitUntilAtCurrentPosition", "( -- )", EE, "set MOVING, then park until at the target (timeout 60 s is an error)", |c, r| {
-        wait_at_target(c, r)
-    }),
-    w("isAtCurrentPosition", "( -- 0|1 )", EE, "1 when the true pose is within w1GoThresh / w1AngleThresh of the target", |c, r| {
-        let ee = the_ee(c, r)?;
-        let t = ee.true_pose().map_err(|e| fail(c, e))?.value;
-        let target = ee.target().map_err(|e| fail(c, e))?;
-        let (go, ang) = (r.borrow().w1_go, r.borrow().w1_angle);
-        c.push_bool(crate::capability::at_target(&t, &target, go, ang));
-        Ok(())
-    }),
+    w(
+        "waitUntilAtCurrentPosition",
+        "( -- )",
+        EE,
+        "set MOVING, then park until at the target (timeout 60 s is an error)",
+        |c, r| wait_at_target(c, r),
+    ),
+    w(
+        "isAtCurrentPosition",
+        "( -- 0|1 )",
+        EE,
+        "1 when the true pose is within w1GoThresh / w1AngleThresh of the target",
+        |c, r| {
+            let ee = the_ee(c, r)?;
+            let t = ee.true_pose().map_err(|e| fail(c, e))?.value;
+            let target = ee.target().map_err(|e| fail(c, e))?;
+            let (go, ang) = (r.borrow().w1_go, r.borrow().w1_angle);
+            c.push_bool(crate::capability::at_target(&t, &target, go, ang));
+            Ok(())
+        },
+    ),
     w("setW1GoThresh", "( m -- )", EE, "the position tolerance of the at-target test (finite, > 0)", |c, r| {
         let v = pop_in_range(c, "w1GoThresh", 0.0, f64::MAX, true)?;
         r.borrow_mut().w1_go = v;
@@ -313,13 +328,19 @@ pub const WORDS: &[RobotWord] = &[
         r.borrow_mut().w1_angle = v;
         Ok(())
     }),
-    w("resetW1ThreshToDefault", "( -- )", EE, "w1GoThresh and w1AngleThresh back to the config's (0.03, 0.02)", |_, r| {
-        let mut m = r.borrow_mut();
-        let mv = m.handles.config.config.movement.clone().unwrap_or_default();
-        m.w1_go = mv.w1_go_thresh.unwrap_or(0.03);
-        m.w1_angle = mv.w1_angle_thresh.unwrap_or(0.02);
-        Ok(())
-    }),
+    w(
+        "resetW1ThreshToDefault",
+        "( -- )",
+        EE,
+        "w1GoThresh and w1AngleThresh back to the config's (0.03, 0.02)",
+        |_, r| {
+            let mut m = r.borrow_mut();
+            let mv = m.handles.config.config.movement.clone().unwrap_or_default();
+            m.w1_go = mv.w1_go_thresh.unwrap_or(0.03);
+            m.w1_angle = mv.w1_angle_thresh.unwrap_or(0.02);
+            Ok(())
+        },
+    ),
     w("comeToStop", "( -- )", EE, "park until the movement state is STOPPED or BLOCKED (30 s is an error)", |c, r| {
         let t = r.borrow().timeout("come_to_stop");
         wait::start(c, Wait::Stop, t, 0.0, 0.0)
@@ -345,10 +366,16 @@ pub const WORDS: &[RobotWord] = &[
     w("setHoverThreshold", "( m -- )", EE, "the travel and error that count as hovering (finite, > 0)", |c, r| {
         threshold(c, r, "hover threshold")
     }),
-    w("waitUntilEndpointCallbackReceived", "( -- )", EE, "wait for a true-pose sample newer than the call (5 s)", |c, r| {
-        let t = r.borrow().timeout("fresh");
-        wait::start(c, Wait::EndpointFresh, t, 0.0, 0.0)
-    }),
+    w(
+        "waitUntilEndpointCallbackReceived",
+        "( -- )",
+        EE,
+        "wait for a true-pose sample newer than the call (5 s)",
+        |c, r| {
+            let t = r.borrow().timeout("fresh");
+            wait::start(c, Wait::EndpointFresh, t, 0.0, 0.0)
+        },
+    ),
     w("setSpeed", "( r -- )", EE, "speed ratio := r, 0 < r ≤ 1 (default 0.5); applies at once", |c, r| {
         let v = pop_in_range(c, "speed ratio", 0.0, 1.0, true)?;
         set_speed(c, r, v)
@@ -418,11 +445,25 @@ pub const WORDS: &[RobotWord] = &[
     named!("assumeHandingPose", "handing"),
     named!("assumeCalibrationPose", "calibration"),
     named!("assumeBackScanningPose", "back_scanning"),
-    R1[0], R1[1], R2[0], R2[1], R3[0], R3[1], R4[0], R4[1], R5[0], R5[1], R6[0], R6[1],
+    R1[0],
+    R1[1],
+    R2[0],
+    R2[1],
+    R3[0],
+    R3[1],
+    R4[0],
+    R4[1],
+    R5[0],
+    R5[1],
+    R6[0],
+    R6[1],
     w("moveToRegister", "( n -- )", EE, "target := register n, n in 1..6", |c, r| {
         let n = c.check(1, "an integer", |a| a[0].as_int())?;
         if !(1..=6).contains(&n) {
-            return Err(fail(c, RobotError::OutOfRange { what: "register".into(), value: n as f64, range: "1..6".into() }));
+            return Err(fail(
+                c,
+                RobotError::OutOfRange { what: "register".into(), value: n as f64, range: "1..6".into() },
+            ));
         }
         register(c, r, (n - 1) as usize, false)?;
         c.drop_args(1);
@@ -448,12 +489,18 @@ pub const WORDS: &[RobotWord] = &[
         r.borrow_mut().pick_flush = v;
         Ok(())
     }),
-    w("changeToHeight", "( i -- )", EE, "target z := (min_height − tableZ) + i·(max_height − min_height)/(heights − 1), 0 ≤ i < heights", |c, r| {
-        let i = c.check(1, "an integer", |a| a[0].as_int())?;
-        change_to_height(c, r, i)?;
-        c.drop_args(1);
-        Ok(())
-    }),
+    w(
+        "changeToHeight",
+        "( i -- )",
+        EE,
+        "target z := (min_height − tableZ) + i·(max_height − min_height)/(heights − 1), 0 ≤ i < heights",
+        |c, r| {
+            let i = c.check(1, "an integer", |a| a[0].as_int())?;
+            change_to_height(c, r, i)?;
+            c.drop_args(1);
+            Ok(())
+        },
+    ),
     height!("changeToHeight0", 0),
     height!("changeToHeight1", 1),
     height!("changeToHeight2", 2),

@@ -31,7 +31,13 @@ fn torso(ctx: &Ctx, r: &RobotRef) -> Result<Arc<dyn Torso>, RuntimeError> {
 }
 
 /// Sets pan and/or tilt targets, keeping the other.
-fn head_to(ctx: &mut Ctx, r: &RobotRef, pan: Option<f64>, tilt: Option<f64>, speed: Option<f64>) -> Result<(), RuntimeError> {
+fn head_to(
+    ctx: &mut Ctx,
+    r: &RobotRef,
+    pan: Option<f64>,
+    tilt: Option<f64>,
+    speed: Option<f64>,
+) -> Result<(), RuntimeError> {
     let h = head(ctx, r)?;
     if tilt.is_some() && h.tilt_limits().is_none() {
         return Err(ctx.error(format!("config `{}` has a head without tilt", r.borrow().name())));
@@ -127,16 +133,28 @@ pub const WORDS: &[RobotWord] = &[
         c.drop_args(3);
         Ok(())
     }),
-    w("waitUntilHeadAtTarget", "( -- )", HEAD, "park until pan and tilt are within 0.01 rad of their targets (10 s)", |c, r| {
-        let t = r.borrow().timeout("head");
-        wait::start(c, Wait::HeadAtTarget, t, 0.0, 0.0)
-    }),
-    w("setHeadPanTargetSpeed", "( pan speed -- )", BAXTER_HEAD, "pan target and speed 0 < s ≤ 1 of the head's max speed", |c, r| {
-        let [pan, speed] = c.check(2, "two numbers", |a| Some([a[0].as_f64()?, a[1].as_f64()?]))?;
-        head_to(c, r, Some(pan), None, Some(speed))?;
-        c.drop_args(2);
-        Ok(())
-    }),
+    w(
+        "waitUntilHeadAtTarget",
+        "( -- )",
+        HEAD,
+        "park until pan and tilt are within 0.01 rad of their targets (10 s)",
+        |c, r| {
+            let t = r.borrow().timeout("head");
+            wait::start(c, Wait::HeadAtTarget, t, 0.0, 0.0)
+        },
+    ),
+    w(
+        "setHeadPanTargetSpeed",
+        "( pan speed -- )",
+        BAXTER_HEAD,
+        "pan target and speed 0 < s ≤ 1 of the head's max speed",
+        |c, r| {
+            let [pan, speed] = c.check(2, "two numbers", |a| Some([a[0].as_f64()?, a[1].as_f64()?]))?;
+            head_to(c, r, Some(pan), None, Some(speed))?;
+            c.drop_args(2);
+            Ok(())
+        },
+    ),
     w("nod", "( -- )", BAXTER_HEAD, "nod (0.6 s); parks until done", |c, r| {
         head(c, r)?.nod().map_err(|e| fail(c, e))?;
         wait::start(c, Wait::Nod, 5.0, 0.0, 0.0)
@@ -164,7 +182,8 @@ pub const WORDS: &[RobotWord] = &[
         let ee = r.borrow().handles.end_effector.clone();
         let Some(ee) = ee else { return Err(missing(c, r, "end-effector")) };
         let z = ee.target().map_err(|e| fail(c, e))?.translation.z;
-        let p = Isometry3::from_parts(Translation3::new(x, y, z), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), th));
+        let p =
+            Isometry3::from_parts(Translation3::new(x, y, z), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), th));
         ee.set_target(p).map_err(|e| fail(c, e))?;
         c.drop_args(3);
         Ok(())

@@ -19,16 +19,22 @@ pub const WORDS: &[RobotWord] = &[
         c.push(Value::str(k));
         Ok(())
     }),
-    w("leftOrRightArm", "( -- \"left\"|\"right\" )", ANY, "Baxter's side or a PR2 arm's; an error on other configs", |c, r| {
-        let side = r.borrow().handles.config.side;
-        match side {
-            Some(s) => {
-                c.push(Value::str(s.name()));
-                Ok(())
+    w(
+        "leftOrRightArm",
+        "( -- \"left\"|\"right\" )",
+        ANY,
+        "Baxter's side or a PR2 arm's; an error on other configs",
+        |c, r| {
+            let side = r.borrow().handles.config.side;
+            match side {
+                Some(s) => {
+                    c.push(Value::str(s.name()));
+                    Ok(())
+                }
+                None => Err(c.error(format!("config `{}` is not an arm", r.borrow().name()))),
             }
-            None => Err(c.error(format!("config `{}` is not an arm", r.borrow().name()))),
-        }
-    }),
+        },
+    ),
     w("commandOtherArm", "( \"program\" -- )", ANY, "\"program\" other_arm sendProgram", |c, r| {
         let text = c.check(1, "a program string", |a| a[0].as_str().map(str::to_string))?;
         let other = r.borrow().handles.config.config.other_arm.clone();
@@ -39,15 +45,21 @@ pub const WORDS: &[RobotWord] = &[
         c.drop_args(1);
         Ok(())
     }),
-    w("waitUntilMachineIdle", "( \"name\" -- )", ANY, "park until machine name has an empty call stack and inbox (300 s)", |c, r| {
-        let name = c.check(1, "a machine name", |a| a[0].as_str().map(str::to_string))?;
-        if r.borrow().shared.is_idle(&name).is_none() {
-            return Err(fail(c, RobotError::NoMachine { name, ros2_off: true }));
-        }
-        // The name stays below the wait's state for the polling word.
-        let t = r.borrow().timeout("machine_idle");
-        wait::start(c, Wait::MachineIdle, t, 0.0, 0.0)
-    }),
+    w(
+        "waitUntilMachineIdle",
+        "( \"name\" -- )",
+        ANY,
+        "park until machine name has an empty call stack and inbox (300 s)",
+        |c, r| {
+            let name = c.check(1, "a machine name", |a| a[0].as_str().map(str::to_string))?;
+            if r.borrow().shared.is_idle(&name).is_none() {
+                return Err(fail(c, RobotError::NoMachine { name, ros2_off: true }));
+            }
+            // The name stays below the wait's state for the polling word.
+            let t = r.borrow().timeout("machine_idle");
+            wait::start(c, Wait::MachineIdle, t, 0.0, 0.0)
+        },
+    ),
     w("estop", "( -- )", ANY, "e-stop: every robot holds, every machine pauses, until estopReset", |c, r| {
         r.borrow().shared.request_estop();
         r.borrow().handles.hold_all();

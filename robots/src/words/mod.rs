@@ -168,7 +168,11 @@ pub fn to_pose(ctx: &Ctx, p: &[f64; 7]) -> Result<Pose, RuntimeError> {
     if len < 0.5 {
         return Err(fail(
             ctx,
-            RobotError::OutOfRange { what: "quaternion length".into(), value: len, range: "[0.5, …) (it is normalised)".into() },
+            RobotError::OutOfRange {
+                what: "quaternion length".into(),
+                value: len,
+                range: "[0.5, …) (it is normalised)".into(),
+            },
         ));
     }
     isometry_from_pose(p).ok_or_else(|| ctx.error("not a pose"))
@@ -194,12 +198,5 @@ impl WordPack for RobotWords {
 
 /// The tables of `RobotWords`.
 pub fn generic_tables() -> Vec<&'static [RobotWord]> {
-    vec![
-        machines::WORDS,
-        end_effector::WORDS,
-        arm::WORDS,
-        head::WORDS,
-        sim::WORDS,
-        paths::WORDS,
-    ]
+    vec![machines::WORDS, end_effector::WORDS, arm::WORDS, head::WORDS, sim::WORDS, paths::WORDS]
 }

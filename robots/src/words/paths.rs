@@ -157,7 +157,10 @@ pub fn install_pure(registry: &mut Registry) -> Result<(), RegistryError> {
         .word("interpolatePath", "( angTol posTol endArgs p1 … pn -- p1 … pn )")
         .doc("splits every segment into the fewest equal parts with position step ≤ posTol and angle step ≤ angTol")
         .native(interpolate)?;
-    registry.word("reversePath", "( endArgs p1 … pn -- pn … p1 )").doc("reverses the items above endArgs").native(reverse)?;
+    registry
+        .word("reversePath", "( endArgs p1 … pn -- pn … p1 )")
+        .doc("reverses the items above endArgs")
+        .native(reverse)?;
     registry
         .word("transformPath", "( code endArgs p1 … pn -- p1' … pn' )")
         .doc("runs code on each pose, p1 first")

@@ -101,12 +101,21 @@ impl RobotSession {
             robots.push(robot);
         }
         let n = machines.len();
-        let mut session =
-            RobotSession { machines, robots, world: Some(world), shared, clock, focus: 0, last: (0..n).map(|_| None).collect() };
+        let mut session = RobotSession {
+            machines,
+            robots,
+            world: Some(world),
+            shared,
+            clock,
+            focus: 0,
+            last: (0..n).map(|_| None).collect(),
+        };
         // Preludes, then each config's `start` program; nothing else moves at start-up.
         for (i, cfg) in configs.iter().enumerate() {
             if let Some((name, text)) = prelude(cfg.kind) {
-                session.machines[i].submit(name, text).map_err(|e| SessionError::Machine(cfg.name().into(), e.into()))?;
+                session.machines[i]
+                    .submit(name, text)
+                    .map_err(|e| SessionError::Machine(cfg.name().into(), e.into()))?;
             }
             if let Some(start) = cfg.config.start.as_deref().filter(|s| !s.trim().is_empty()) {
                 session.machines[i]

@@ -3,8 +3,8 @@
 //! and the REPL keep running. Its arguments carry the state: start time, deadline, two slots and
 //! the wait's code. It always parks at least one tick, and a deadline becomes the word's error.
 
-use super::state::RobotRef;
 use super::robot_of;
+use super::state::RobotRef;
 use crate::capability::{at_target, FlightState, MovementState, RobotError};
 use crate::sim::DT;
 use back_lang::{Ctx, RuntimeError, Value};
@@ -124,7 +124,8 @@ pub fn poll(ctx: &mut Ctx) -> Result<(), RuntimeError> {
     let robot = robot_of(ctx)?;
     let now = ctx.now();
     let mut slots = (a, b);
-    let outcome = if now <= start + 1e-12 { Ok(false) } else { check(&robot, wait, now, start, &mut slots, name.as_deref()) };
+    let outcome =
+        if now <= start + 1e-12 { Ok(false) } else { check(&robot, wait, now, start, &mut slots, name.as_deref()) };
     let n = if name_arg { 6 } else { 5 };
     let err = |ctx: &mut Ctx, e: RobotError| {
         ctx.drop_args(n);

@@ -1,0 +1,158 @@
+//! Robot machines from the command line (robots.md §2.1): `--robot` / `--config` become one
+//! machine per config on the simulator, scheduled round robin with the world; program files and
+//! `-e` texts run on the focused machine, paced to wall time or lockstep with `--fast`.
+
+use crate::cli::{Input, Options};
+use crate::machine::{builtins, prepare};
+use back_robots::config::{load_configs, resolve_robot, Backend};
+use back_robots::words::{scene_for, Event, RobotSession};
+use std::io::Read;
+use std::time::{Duration, Instant};
+
+/// The session the options ask for, or the message and exit status to stop with.
+pub fn session(opts: &Options) -> Result<RobotSession, (String, i32)> {
+    let mut sources = vec![];
+    for name in &opts.robots {
+        sources.extend(resolve_robot(name).map_err(|m| (m, 2))?);
+    }
+    for file in &opts.configs {
+        let text = std::fs::read_to_string(file).map_err(|e| (format!("cannot read `{file}`: {e}"), 2))?;
+        sources.push((file.clone(), text));
+    }
+    let backend = match opts.backend.as_deref() {
+        None => None,
+        Some(b) => Some(Backend::parse(b).ok_or((format!("unknown backend `{b}` (expected sim or ros2)"), 2))?),
+    };
+    let configs = load_configs(&sources, backend, opts.scene.clone())
+        .map_err(|errs| (errs.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("\n"), 2))?;
+    let scene = scene_for(&configs, opts.scene.as_deref()).map_err(|m| (m, 2))?;
+    let no_stdlib = opts.no_stdlib;
+    let mut s =
+        RobotSession::new(builtins(), &configs, scene, &|vm| prepare(vm, no_stdlib)).map_err(|e| (e.to_string(), 2))?;
+    if let Some(f) = &opts.focus {
+        s.focus = s.machine_index(f).ok_or_else(|| {
+            let names: Vec<&str> = s.machines.iter().map(|m| m.name()).collect();
+            (format!("--focus: no machine named `{f}` (machines: {})", names.join(", ")), 2)
+        })?;
+    }
+    Ok(s)
+}
+
+/// Prints what a round reported; returns the status a script run stops with, if any.
+pub fn report(events: Vec<Event>, focus: &str) -> Option<i32> {
+    let mut stop = None;
+    for e in events {
+        match e {
+            Event::MailError(name, e) => eprint!("[{name}] {}", e.render()),
+            Event::Error(name, e) => {
+                if name == focus {
+                    eprint!("{}", e.render());
+                    stop = Some(1);
+                } else {
+                    eprint!("[{name}] {}", e.render());
+                }
+            }
+            Event::Interrupted(_) => stop = Some(130),
+            Event::EStop => eprintln!("E-STOP: every robot holds and every machine is paused; run `estopReset`"),
+        }
+    }
+    stop
+}
+
+/// Paced scheduling: rounds as fast as machines need them, the world stepping whenever wall
+/// time passes the next tick (sleeping when every machine is parked).
+pub fn run_paced(s: &mut RobotSession, started: Instant, sim0: f64) -> Option<i32> {
+    loop {
+        let events = s.round();
+        let focus = s.machines[s.focus].name().to_string();
+        if let Some(code) = report(events, &focus) {
+            return Some(code);
+        }
+        if !s.busy() {
+            return None;
+        }
+        let due = started.elapsed().as_secs_f64() + sim0;
+        if s.time() + back_robots::sim::DT <= due {
+            s.step_world();
+        } else {
+            let wait = (s.time() + back_robots::sim::DT - due).clamp(0.0, 0.01);
+            std::thread::sleep(Duration::from_secs_f64(wait));
+        }
+    }
+}
+
+/// `back --robot NAME PROG.back …`: the programs run in order on the focused machine.
+pub fn run(opts: &Options) -> i32 {
+    let mut s = match session(opts) {
+        Ok(s) => s,
+        Err((m, code)) => {
+            eprintln!("back: {m}");
+            return code;
+        }
+    };
+    for vm in &mut s.machines {
+        vm.set_output(Box::new(std::io::stdout()));
+    }
+    let flag = s.machines[s.focus].interrupt_handle();
+    let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::Relaxed));
+    // Preludes and start programs first.
+    if let Some(code) = settle(&mut s, opts.fast) {
+        return code;
+    }
+    for input in &opts.inputs {
+        let (name, text) = match read(input) {
+            Ok(t) => t,
+            Err(m) => {
+                eprintln!("back: {m}");
+                return 2;
+            }
+        };
+        let f = s.focus;
+        if let Err(e) = s.submit(f, &name, &text) {
+            eprint!("{}", e.render());
+            return 1;
+        }
+        if let Some(code) = settle(&mut s, opts.fast) {
+            return code;
+        }
+    }
+    if opts.stack {
+        for v in s.machines[s.focus].data_stack() {
+            println!("{}", v.repr());
+        }
+    }
+    0
+}
+
+/// Runs until every machine is idle or paused.
+fn settle(s: &mut RobotSession, fast: bool) -> Option<i32> {
+    if fast {
+        loop {
+            let events = s.run_stepped(60.0);
+            let focus = s.machines[s.focus].name().to_string();
+            if let Some(code) = report(events, &focus) {
+                return Some(code);
+            }
+            if !s.busy() {
+                return None;
+            }
+        }
+    } else {
+        let t = s.time();
+        run_paced(s, Instant::now(), t)
+    }
+}
+
+fn read(input: &Input) -> Result<(String, String), String> {
+    match input {
+        Input::Expr(n, text) => Ok((format!("<e{n}>"), text.clone())),
+        Input::Stdin => {
+            let mut s = String::new();
+            std::io::stdin().read_to_string(&mut s).map_err(|e| format!("cannot read standard input: {e}"))?;
+            Ok(("<stdin>".into(), s))
+        }
+        Input::File(path) => {
+            std::fs::read_to_string(path).map(|t| (path.clone(), t)).map_err(|e| format!("cannot read `{path}`: {e}"))
+        }
+    }
+}
