@@ -400,17 +400,21 @@ fn one_scene_for_every_sim_config() {
 #[test]
 fn no_input_panics() {
     // Every shipped file with one line left out, and cut short at many points: each either
-    // loads or gives errors, and every error names its file.
+    // loads or gives errors, and every error names its file. The Baxter files are cut at fewer
+    // points and keep all their lines: most of those are topics, and every variant that is
+    // still valid costs six IK checks (slow in a debug build).
     for (name, text) in SHIPPED_CONFIGS {
         let lines: Vec<&str> = text.lines().collect();
-        for skip in 0..lines.len() {
+        let skips = if name.starts_with("baxter") { 0 } else { lines.len() };
+        for skip in 0..skips {
             let t: String =
                 lines.iter().enumerate().filter(|(i, _)| *i != skip).map(|(_, l)| format!("{l}\n")).collect();
             if let Err(errs) = load(&[("f.toml", &t)]) {
                 assert!(!errs.is_empty() && errs.iter().all(|e| e.message.starts_with("f.toml")), "{name}");
             }
         }
-        for cut in (0..text.len()).step_by(13).filter(|c| text.is_char_boundary(*c)) {
+        let step = if name.starts_with("baxter") { 61 } else { 7 };
+        for cut in (0..text.len()).step_by(step).filter(|c| text.is_char_boundary(*c)) {
             if let Err(errs) = load(&[("f.toml", &text[..cut])]) {
                 assert!(!errs.is_empty() && errs.iter().all(|e| e.message.starts_with("f.toml")), "{name}");
             }

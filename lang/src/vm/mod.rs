@@ -451,6 +451,12 @@ impl Vm {
         self.m.post.pending(&self.m.name)
     }
 
+    /// Writes one line to the machine's output (a host's notices, such as `E-STOP`).
+    pub fn print_line(&mut self, text: &str) {
+        let _ = writeln!(self.m.out, "{text}");
+        let _ = self.m.out.flush();
+    }
+
     /// Pauses the machine between ticks (the e-stop of robots.md §5.2); submitting text or
     /// resuming continues it.
     pub fn pause(&mut self) {

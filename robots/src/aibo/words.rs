@@ -234,7 +234,15 @@ pub const WORDS: &[RobotWord] = &[
     w("dogMotorsOff", "( -- )", DOG, "motors off (the gait stops)", |c, r| {
         gait(c, r)?.set_motors(false).map_err(|e| fail(c, e))
     }),
-    w("dogStop", "( -- )", DOG, "stop walking and hold", |c, r| gait(c, r)?.stop().map_err(|e| fail(c, e))),
+    w("dogStop", "( -- )", DOG, "stop walking and hold (intended := true)", |c, r| {
+        let g = gait(c, r)?;
+        g.stop().map_err(|e| fail(c, e))?;
+        // Holding means the joints stay where they are: the intended pose follows, so that
+        // `dogComeToStop` and the next `dogSendMotorState` do not pull them back.
+        let (_, p) = g.joint_state().map_err(|e| fail(c, e))?;
+        r.borrow_mut().aibo_intended = p;
+        Ok(())
+    }),
     w("dogStandUp", "( -- )", DOG, "intended := the stand posture, then send", |c, r| posture(c, r, STAND)),
     w("dogSitDown", "( -- )", DOG, "intended := the sit posture, then send", |c, r| posture(c, r, SIT)),
     w("dogLayDown", "( -- )", DOG, "intended := the lying posture, then send", |c, r| posture(c, r, LAY)),

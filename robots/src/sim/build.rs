@@ -273,6 +273,7 @@ pub fn build(
         };
         parts.push((idx, head_idx));
     }
+    world.prime();
     let world = Arc::new(Mutex::new(world));
     let handles =
         configs.iter().zip(parts).map(|(cfg, (idx, head_idx))| handles(cfg, &world, idx, head_idx, &estop)).collect();

@@ -263,22 +263,23 @@ pub struct BaseSim {
 impl BaseSim {
     pub fn step(&mut self, dt: f64, now: f64) {
         if let Some((tw, until)) = self.twist {
-            if now >= until - 1e-9 {
-                self.twist = None;
-                self.ee.target = self.ee.truth;
-                return;
+            // The tick that ends at the expiry still drives (only the time left of the twist),
+            // so a 0.5 s twist moves for exactly 0.5 s.
+            let span = (until - (now - dt)).clamp(0.0, dt);
+            if span > 1e-12 && !self.ee.blocked && self.ee.commands && !self.ee.zero_g {
+                let yaw = self.ee.truth.rotation.euler_angles().2;
+                let (s, c) = yaw.sin_cos();
+                let v = Vector3::new(c * tw.vx - s * tw.vy, s * tw.vx + c * tw.vy, 0.0);
+                let p = self.ee.truth.translation.vector + v * span;
+                let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw + tw.wz * span);
+                let z = self.ee.truth.translation.vector.z;
+                self.ee.truth = Isometry3::from_parts(Translation3::new(p.x, p.y, z), q);
             }
-            if self.ee.blocked || !self.ee.commands {
-                return;
-            }
-            let yaw = self.ee.truth.rotation.euler_angles().2;
-            let (s, c) = yaw.sin_cos();
-            let v = Vector3::new(c * tw.vx - s * tw.vy, s * tw.vx + c * tw.vy, 0.0);
-            let p = self.ee.truth.translation.vector + v * dt;
-            let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw + tw.wz * dt);
-            self.ee.truth = Isometry3::from_parts(Translation3::from(p), q);
             // While a twist drives the base its target follows, so nothing snaps back.
             self.ee.target = self.ee.truth;
+            if now >= until - 1e-9 {
+                self.twist = None;
+            }
         } else if let Some(s) = self.ee.next_setpoint(dt) {
             self.ee.truth = s;
         }

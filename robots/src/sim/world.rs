@@ -204,6 +204,10 @@ impl SimWorld {
     /// every other frame is the world (Baxter's `base` coincides with the scene's frame).
     pub fn frame_to_world(&self, part: usize) -> Isometry3<f64> {
         let Some(p) = self.parts.get(part) else { return Isometry3::identity() };
+        // A drone flies in its own `odom`, which `piDroneResetTransform` moves.
+        if let PartModel::Drone(d) = &p.model {
+            return d.odom;
+        }
         if p.robot == RobotId::Pr2 && !matches!(p.model, PartModel::Base(_)) {
             for q in &self.parts {
                 if let (RobotId::Pr2, PartModel::Base(b)) = (q.robot, &q.model) {
@@ -223,6 +227,17 @@ impl SimWorld {
                 _ => None,
             })
             .unwrap_or(crate::pr2::START_LIFT)
+    }
+
+    /// Takes the first sensor samples at the current time, so a fresh world has readings.
+    pub fn prime(&mut self) {
+        let now = self.time();
+        for i in 0..self.parts.len() {
+            self.sample_range(i, now);
+            if let PartModel::Aibo(_) = self.parts[i].model {
+                self.sample_aibo(i);
+            }
+        }
     }
 
     /// Advances the world by one tick (§7.1).
@@ -383,7 +398,7 @@ impl SimWorld {
                 Some((origin, (ee.rotation * a.approach()).normalize()))
             }
             PartModel::Drone(d) => {
-                let p = d.ee.truth.translation.vector;
+                let p = (frame * d.ee.truth).translation.vector;
                 Some((Point3::new(p.x, p.y, p.z - 1e-6), -Vector3::z()))
             }
             _ => None,
@@ -494,7 +509,7 @@ impl SimWorld {
         match &self.parts.get(i)?.model {
             PartModel::Arm(a) => Some(frame * a.ee.truth),
             PartModel::Base(b) => Some(b.ee.truth),
-            PartModel::Drone(d) => Some(d.ee.truth),
+            PartModel::Drone(d) => Some(frame * d.ee.truth),
             _ => None,
         }
     }

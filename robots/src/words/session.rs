@@ -175,10 +175,7 @@ impl RobotSession {
         }
         for vm in &mut self.machines {
             vm.pause();
-            let _ = vm.submit("<estop>", "\"E-STOP\" print");
-            vm.pause();
-            let _ = vm.tick();
-            vm.pause();
+            vm.print_line("E-STOP");
         }
     }
 
