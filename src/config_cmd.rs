@@ -1,5 +1,4 @@
-//! `back config show` (robots.md §3.1): prints the resolved configs of `--robot NAME` or of
-//! config files, each after a `# NAME` line, or every problem found, with exit code 2.
+//! `back config show --robot NAME | --config FILE …`: prints resolved configs, or every error (exit 2).
 
 use back_robots::config::{load_configs, resolve_robot, show, Backend};
 

@@ -125,8 +125,13 @@ fn aibo_pose_compounds_and_accessors() {
     // The intended pose takes an 18-number compound inside the limits, nothing else.
     expect_error(&mut s, "( 1 2 3 ) dogSetIntendedPose", "dogSetIntendedPose", &["( 1 2 3 )"]);
     expect_error(&mut s, "\"a\" dogSetIntendedPose", "dogSetIntendedPose", &["\"a\""]);
-    assert!(run(&mut s, 0, "dogIntendedPose 17 setAiboPoseHeadPan dogSetIntendedPose dogIntendedPose aiboPoseHeadPan", 0.0)
-        .is_empty());
+    assert!(run(
+        &mut s,
+        0,
+        "dogIntendedPose 17 setAiboPoseHeadPan dogSetIntendedPose dogIntendedPose aiboPoseHeadPan",
+        0.0
+    )
+    .is_empty());
     assert_eq!(num(stack(&s, 0).last().unwrap()), 17.0);
     s.machines[0].clear_stacks();
 }
@@ -171,8 +176,13 @@ fn a_new_gait_command_replaces_the_running_one_and_stop_ends_it() {
     let mut s = session("aibo", None);
     assert!(run(&mut s, 0, "dogMotorsOn dogStandUp dogComeToStop", 20.0).is_empty());
     // Walk 10 s, but after 1 s turn instead; then stop the turn after 1 s.
-    assert!(run(&mut s, 0, "10 dogWalkSeconds 1 waitForSeconds 2 dogTurnSeconds 1 waitForSeconds dogStopWalkTurn dogBodyPose", 20.0)
-        .is_empty());
+    assert!(run(
+        &mut s,
+        0,
+        "10 dogWalkSeconds 1 waitForSeconds 2 dogTurnSeconds 1 waitForSeconds dogStopWalkTurn dogBodyPose",
+        20.0
+    )
+    .is_empty());
     let p = top_pose(&s, 0);
     s.machines[0].clear_stacks();
     assert!((p[0] - 1.0 / 12.0).abs() < 0.01, "{p:?}");

@@ -1,6 +1,4 @@
-//! Config files (robots.md §3, §10 tests 52–54): the shipped configs and sets parse, validate
-//! and round-trip through `show`; every named pose is inside its fence and reachable; and each
-//! broken file gives exactly one error naming the file, the line and the key.
+//! Config files (robots.md §3; §10 tests 52–54): shipped configs, round trips and broken files.
 
 #![allow(clippy::unwrap_used)]
 

@@ -153,7 +153,12 @@ fn pidrone_reset_transform_rezeroes_odom_and_the_sensors_stay_in_the_world() {
     let errs = run(&mut s, 0, "armMotors takeoff 0.5 setGridSize xUp waitUntilAtCurrentPosition comeToStop", 30.0);
     assert!(errs.is_empty(), "{errs:?}");
     // A 10 cm box right under the drone, at world (0.5, 0).
-    let errs = run(&mut s, 0, "0.2 0.2 0.1 0.5 0 0 \"box\" simSpawnBox piDroneResetTransform truePose currentPose eeRange", 1.0);
+    let errs = run(
+        &mut s,
+        0,
+        "0.2 0.2 0.1 0.5 0 0 \"box\" simSpawnBox piDroneResetTransform truePose currentPose eeRange",
+        1.0,
+    );
     assert!(errs.is_empty(), "{errs:?}");
     let st = stack(&s, 0);
     let (t, c, r) = (pose(&st[0]), pose(&st[1]), num(&st[2]));

@@ -162,7 +162,11 @@ fn torso_words_and_limits() {
     let mut s = pr2();
     let st = query(&mut s, TORSO, "targetTorsoPosition trueTorsoPosition");
     assert_eq!((num(&st[0]), num(&st[1])), (0.05, 0.05));
-    let st = query(&mut s, TORSO, "torsoUp targetTorsoPosition 0.02 setTorsoGridSize torsoDown torsoDown targetTorsoPosition");
+    let st = query(
+        &mut s,
+        TORSO,
+        "torsoUp targetTorsoPosition 0.02 setTorsoGridSize torsoDown torsoDown targetTorsoPosition",
+    );
     assert!((num(&st[0]) - 0.06).abs() < 1e-12 && (num(&st[1]) - 0.02).abs() < 1e-12, "{st:?}");
     expect_error(&mut s, TORSO, "0.4 torsoSetTarget", "torsoSetTarget", 1);
     expect_error(&mut s, TORSO, "nan torsoSetTarget", "torsoSetTarget", 1);
@@ -198,7 +202,10 @@ fn head_limits_and_look_at() {
     assert!(st.is_empty());
     settle(&mut s, 1.0);
     let st = query(&mut s, HEAD, "headPan headTilt");
-    assert!((num(&st[0]) - (std::f64::consts::FRAC_PI_4 + 0.1)).abs() < 1e-9 && (num(&st[1]) - 0.2).abs() < 1e-9, "{st:?}");
+    assert!(
+        (num(&st[0]) - (std::f64::consts::FRAC_PI_4 + 0.1)).abs() < 1e-9 && (num(&st[1]) - 0.2).abs() < 1e-9,
+        "{st:?}"
+    );
 }
 
 #[test]

@@ -1,5 +1,4 @@
-//! The defaults of each robot kind (robots.md §3.3, §4.6, §7.3, §7.6, §8.4) and the hardware
-//! maxima a config may not exceed; a file's keys are merged over these.
+//! Every kind's defaults (robots.md §3.3, §4.6, §7.3, §7.6, §8.4) and its hardware maxima.
 
 use super::kinds::{capability_switch_mut, kind_capabilities, Kind, Pr2Part};
 use super::schema::*;

@@ -1,5 +1,4 @@
-//! The key names of each config section, read from the serde schema itself so that the
-//! unknown-key message (§3.2 rule 2) can list them and can never drift from `schema.rs`.
+//! Each section's key names, read from the serde schema itself so messages never drift from it.
 
 use super::schema::*;
 use serde::de::{self, Deserialize, Deserializer, Visitor};

@@ -1,5 +1,4 @@
-//! The typed values of a config (robot kind, backend, PR2 part) and `RobotConfig`, a resolved,
-//! validated config with its capabilities (robots.md §3.1, §6.1).
+//! Kind, backend and PR2 part as enums, and `RobotConfig`: a resolved config and its capabilities (§6.1).
 
 use super::schema::{Capabilities, Config};
 use crate::capability::{Capability, Fence};

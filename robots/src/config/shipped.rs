@@ -1,5 +1,4 @@
-//! The shipped configs and robot sets (`robots/configs/`, robots.md §3.3), embedded in the
-//! binary, and what `--robot NAME` names.
+//! The shipped configs and sets of `robots/configs/`, embedded, and what `--robot NAME` names.
 
 use std::collections::BTreeMap;
 

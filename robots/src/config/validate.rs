@@ -1,5 +1,4 @@
-//! Reading and checking config files (robots.md §3.2, rules 1–8), all before any machine starts:
-//! every message names the file, the line where the file has one, and the section and key.
+//! Reading and checking configs (robots.md §3.2 rules 1–8), every message with file, line and key.
 
 use super::defaults::{defaults, hardware_joints, hardware_maxima, hardware_ranges};
 use super::fields::{section, Section};

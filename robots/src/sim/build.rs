@@ -178,12 +178,12 @@ pub fn build(
                 let s = speed(c, 0.6, 1.0);
                 (
                     RobotId::Pr2,
-                    PartModel::Base(BaseSim {
+                    PartModel::Base(Box::new(BaseSim {
                         ee: EeSim::new(home(c), s, thresholds(c), Dof::Planar, false),
                         twist: None,
                         twist_timeout_s: c.base.as_ref().and_then(|b| b.twist_timeout_s).unwrap_or(0.5),
                         max_twist: (s.max_speed, s.max_angular_speed),
-                    }),
+                    })),
                 )
             }
             (Kind::Pr2, Some(Pr2Part::Head)) => {

@@ -14,7 +14,7 @@ use std::sync::Arc;
 #[derive(Clone, Debug)]
 pub enum PartModel {
     Arm(Box<ArmSim>),
-    Base(BaseSim),
+    Base(Box<BaseSim>),
     /// A head shared by the configs of one robot (both Baxter arms have `head` capability).
     Head(HeadSim),
     Torso(TorsoSim),

@@ -302,7 +302,7 @@ pub const WORDS: &[RobotWord] = &[
         "( -- )",
         EE,
         "set MOVING, then park until at the target (timeout 60 s is an error)",
-        |c, r| wait_at_target(c, r),
+        wait_at_target,
     ),
     w(
         "isAtCurrentPosition",
