@@ -108,23 +108,15 @@ impl Host {
                 if estop.swap(false, Ordering::Relaxed) {
                     s.estop();
                 }
+                let focus = s.machines[s.focus].name().to_string();
                 for e in s.round() {
-                    match e {
-                        back_robots::words::Event::MailError(n, e) => show(printer, format!("[{n}] {}", e.render())),
-                        back_robots::words::Event::Error(n, e) => show(printer, format!("[{n}] {}", e.render())),
-                        back_robots::words::Event::Interrupted(n) => show(printer, format!("[{n}] interrupted")),
-                        back_robots::words::Event::EStop => {
-                            show(printer, "E-STOP: run `estopReset`, then resume".into())
-                        }
-                    }
+                    show(printer, crate::robots::event_text(&e, &focus));
                 }
                 for vm in &mut s.machines {
                     vm.flush();
                 }
-                let due = started.elapsed().as_secs_f64() + *sim0;
-                if s.time() + back_robots::sim::DT <= due {
-                    s.step_world();
-                }
+                // The loop sleeps on the `Waiting` below until the next tick is due.
+                let _ = s.pace(started.elapsed().as_secs_f64() + *sim0);
                 if s.busy() {
                     Tick::Waiting(s.time() + back_robots::sim::DT)
                 } else {

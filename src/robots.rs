@@ -2,11 +2,11 @@
 //! machine per config on the simulator, scheduled round robin with the world; program files and
 //! `-e` texts run on the focused machine, paced to wall time or lockstep with `--fast`.
 
-use crate::cli::{Input, Options};
+use crate::cli::Options;
 use crate::machine::{builtins, prepare};
+use crate::run::read_input;
 use back_robots::config::{load_configs, resolve_robot, Backend};
 use back_robots::words::{scene_for, Event, RobotSession};
-use std::io::Read;
 use std::time::{Duration, Instant};
 
 /// The session the options ask for, or the message and exit status to stop with.
@@ -38,22 +38,27 @@ pub fn session(opts: &Options) -> Result<RobotSession, (String, i32)> {
     Ok(s)
 }
 
+/// What a round reported, as shown to the user: lines of machines other than the focused one
+/// carry their name.
+pub fn event_text(e: &Event, focus: &str) -> String {
+    let tagged = |name: &str, text: String| if name == focus { text } else { format!("[{name}] {text}") };
+    match e {
+        Event::MailError(name, e) => tagged(name, e.render()),
+        Event::Error(name, e) => tagged(name, e.render()),
+        Event::Interrupted(name) => tagged(name, "interrupted\n".into()),
+        Event::EStop => "E-STOP: every robot holds and every machine is paused; run `estopReset`, then resume\n".into(),
+    }
+}
+
 /// Prints what a round reported; returns the status a script run stops with, if any.
 pub fn report(events: Vec<Event>, focus: &str) -> Option<i32> {
     let mut stop = None;
-    for e in events {
+    for e in &events {
+        eprint!("{}", event_text(e, focus));
         match e {
-            Event::MailError(name, e) => eprint!("[{name}] {}", e.render()),
-            Event::Error(name, e) => {
-                if name == focus {
-                    eprint!("{}", e.render());
-                    stop = Some(1);
-                } else {
-                    eprint!("[{name}] {}", e.render());
-                }
-            }
+            Event::Error(name, _) if name == focus => stop = Some(1),
             Event::Interrupted(_) => stop = Some(130),
-            Event::EStop => eprintln!("E-STOP: every robot holds and every machine is paused; run `estopReset`"),
+            _ => {}
         }
     }
     stop
@@ -71,12 +76,8 @@ pub fn run_paced(s: &mut RobotSession, started: Instant, sim0: f64) -> Option<i3
         if !s.busy() {
             return None;
         }
-        let due = started.elapsed().as_secs_f64() + sim0;
-        if s.time() + back_robots::sim::DT <= due {
-            s.step_world();
-        } else {
-            let wait = (s.time() + back_robots::sim::DT - due).clamp(0.0, 0.01);
-            std::thread::sleep(Duration::from_secs_f64(wait));
+        if let Some(wait) = s.pace(started.elapsed().as_secs_f64() + sim0) {
+            std::thread::sleep(Duration::from_secs_f64(wait.min(0.01)));
         }
     }
 }
@@ -100,7 +101,7 @@ pub fn run(opts: &Options) -> i32 {
         return code;
     }
     for input in &opts.inputs {
-        let (name, text) = match read(input) {
+        let (name, text) = match read_input(input) {
             Ok(t) => t,
             Err(m) => {
                 eprintln!("back: {m}");
@@ -140,19 +141,5 @@ fn settle(s: &mut RobotSession, fast: bool) -> Option<i32> {
     } else {
         let t = s.time();
         run_paced(s, Instant::now(), t)
-    }
-}
-
-fn read(input: &Input) -> Result<(String, String), String> {
-    match input {
-        Input::Expr(n, text) => Ok((format!("<e{n}>"), text.clone())),
-        Input::Stdin => {
-            let mut s = String::new();
-            std::io::stdin().read_to_string(&mut s).map_err(|e| format!("cannot read standard input: {e}"))?;
-            Ok(("<stdin>".into(), s))
-        }
-        Input::File(path) => {
-            std::fs::read_to_string(path).map(|t| (path.clone(), t)).map_err(|e| format!("cannot read `{path}`: {e}"))
-        }
     }
 }

@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 /// Reads one input: `(source name, text)`; `Err` is a message for exit status 2.
-fn read_input(input: &Input) -> Result<(String, String), String> {
+pub fn read_input(input: &Input) -> Result<(String, String), String> {
     match input {
         Input::Expr(n, text) => Ok((format!("<e{n}>"), text.clone())),
         Input::Stdin => {

@@ -11,27 +11,20 @@ pub const NECK: usize = 12;
 pub const HEAD_PAN: usize = 13;
 pub const HEAD_TILT: usize = 14;
 
-/// Joint limits in degrees, in `AIBO_JOINTS` order (§6.9).
-pub const LIMITS: [(f64, f64); 18] = [
-    (-115.0, 130.0),
-    (-10.0, 88.0),
-    (-25.0, 122.0),
-    (-115.0, 130.0),
-    (-10.0, 88.0),
-    (-25.0, 122.0),
-    (-115.0, 130.0),
-    (-10.0, 88.0),
-    (-25.0, 122.0),
-    (-115.0, 130.0),
-    (-10.0, 88.0),
-    (-25.0, 122.0),
-    (-80.0, 3.0),
-    (-93.0, 93.0),
-    (-20.0, 50.0),
-    (-65.0, 65.0),
-    (0.0, 63.0),
-    (-58.0, -3.0),
-];
+/// Joint limits in degrees, in `AIBO_JOINTS` order (§6.9): every leg's J1, J2, J3, then neck,
+/// head pan, head tilt, tail pan, tail tilt and mouth.
+pub const LIMITS: [(f64, f64); 18] = {
+    const LEG: [(f64, f64); 3] = [(-115.0, 130.0), (-10.0, 88.0), (-25.0, 122.0)];
+    const REST: [(f64, f64); 6] =
+        [(-80.0, 3.0), (-93.0, 93.0), (-20.0, 50.0), (-65.0, 65.0), (0.0, 63.0), (-58.0, -3.0)];
+    let mut out = [(0.0, 0.0); 18];
+    let mut i = 0;
+    while i < 18 {
+        out[i] = if i < 12 { LEG[i % 3] } else { REST[i - 12] };
+        i += 1;
+    }
+    out
+};
 
 /// Legs J1, J2, J3 for all four legs, then neck, head pan, head tilt, tail pan, tail tilt,
 /// mouth. These postures are ours (Ein's server kept its own): standing with the head level.
@@ -62,9 +55,4 @@ pub fn posture_height(joints: &AiboPose) -> f64 {
         }
     }
     HEIGHTS[best]
-}
-
-/// The joint a name of `AIBO_JOINTS` stands for.
-pub fn joint_index(name: &str) -> Option<usize> {
-    AIBO_JOINTS.iter().position(|j| *j == name)
 }

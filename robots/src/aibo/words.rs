@@ -2,7 +2,7 @@
 //! gait with its waits, the body pose, the IR ranges and the accelerometer, and the aiboPose
 //! compound of 18 numbers with its accessors.
 
-use super::{joint_index, AiboPose, AIBO_JOINTS, LAY, LIMITS, SIT, STAND};
+use super::{AiboPose, AIBO_JOINTS, LAY, LIMITS, SIT, STAND};
 use crate::capability::{AiboRange, Capability, Gait, RobotError};
 use crate::config::Kind;
 use crate::words::{fail, pose_value, register_table, start_wait, w, Needs, RobotRef, RobotWord, Wait};
@@ -148,7 +148,8 @@ macro_rules! joint_words {
     };
 }
 
-const J: [[RobotWord; 4]; 18] = [
+/// The four words of each joint.
+static J: [[RobotWord; 4]; 18] = [
     joint_words!(0, "LegLF1"),
     joint_words!(1, "LegLF2"),
     joint_words!(2, "LegLF3"),
@@ -298,7 +299,6 @@ pub struct AiboPack;
 impl WordPack for AiboPack {
     fn install(&self, registry: &mut Registry) -> Result<(), RegistryError> {
         for t in &J {
-            let t: &'static [RobotWord] = Box::leak(Box::new(*t));
             register_table(registry, t)?;
         }
         register_table(registry, WORDS)?;
@@ -312,7 +312,6 @@ impl WordPack for AiboPack {
                 .doc(&format!("the aiboPose with {name} := deg"))
                 .native(move |c| pose_set(c, j))?;
         }
-        let _ = joint_index;
         Ok(())
     }
 }

@@ -9,7 +9,7 @@ use crate::words::{fail, register_table, w, Needs, RobotRef, RobotWord};
 use back_lang::{Ctx, Registry, RegistryError, RuntimeError, WordPack};
 use std::sync::Arc;
 
-const BAXTER: Needs = Needs::Kinds(Kind::Baxter, Kind::Baxter);
+const BAXTER: Needs = Needs::Kind(Kind::Baxter);
 
 fn display(ctx: &Ctx, r: &RobotRef) -> Result<Arc<dyn Display>, RuntimeError> {
     let sim = r.borrow().handles.sim.clone();

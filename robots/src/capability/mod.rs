@@ -37,7 +37,7 @@ pub use limits::{
     LimitedGripper, LimitedHead, LimitedTorso,
 };
 pub use mobile_base::{MobileBase, Twist};
-pub use movement::{at_target, MovementState, MovementThresholds, MovementTracker};
+pub use movement::{angle_metric, at_target, MovementState, MovementThresholds, MovementTracker};
 pub use range::RangeSensor;
 pub use setpoint::{step_setpoint, SpeedLimits};
 pub use torso::Torso;

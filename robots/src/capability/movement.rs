@@ -61,9 +61,13 @@ impl Default for MovementThresholds {
 /// metric being Ein's component-wise one (so a negated quaternion is at the target).
 pub fn at_target(true_pose: &Isometry3<f64>, target: &Isometry3<f64>, go_threshold: f64, angle_threshold: f64) -> bool {
     let dp2 = (true_pose.translation.vector - target.translation.vector).norm_squared();
+    dp2 <= go_threshold * go_threshold && angle_metric(true_pose, target) <= angle_threshold
+}
+
+/// Ein's angle metric: √Σᵢ (|q_true,i| − |q_target,i|)², insensitive to the quaternion's sign.
+pub fn angle_metric(true_pose: &Isometry3<f64>, target: &Isometry3<f64>) -> f64 {
     let (a, b) = (true_pose.rotation.coords, target.rotation.coords);
-    let metric: f64 = a.iter().zip(b.iter()).map(|(x, y)| (x.abs() - y.abs()).powi(2)).sum();
-    dp2 <= go_threshold * go_threshold && metric <= angle_threshold * angle_threshold
+    a.iter().zip(b.iter()).map(|(x, y)| (x.abs() - y.abs()).powi(2)).sum::<f64>().sqrt()
 }
 
 /// The state, and the anchor A (pose and time of the last change) its rules measure from.

@@ -3,7 +3,7 @@
 
 use crate::capability::{Capability, Flight, RobotError};
 use crate::config::Kind;
-use crate::words::{fail, register_table, w, Needs, RobotRef, RobotWord};
+use crate::words::{fail, register_table, start_wait, w, Needs, RobotRef, RobotWord, Wait};
 use back_lang::{Ctx, Registry, RegistryError, RuntimeError, WordPack};
 use std::sync::Arc;
 
@@ -29,14 +29,14 @@ fn disarm(c: &mut Ctx, r: &RobotRef) -> Result<(), RuntimeError> {
 
 fn takeoff(c: &mut Ctx, r: &RobotRef) -> Result<(), RuntimeError> {
     flight(c, r)?.takeoff().map_err(|e| fail(c, e))?;
-    let t = r.borrow().timeout("takeoff");
-    crate::words::start_wait(c, crate::words::Wait::Takeoff, t)
+    let t = r.borrow().timeout(|t| t.takeoff_wait_s, 10.0);
+    start_wait(c, Wait::Takeoff, t)
 }
 
 fn land(c: &mut Ctx, r: &RobotRef) -> Result<(), RuntimeError> {
     flight(c, r)?.land().map_err(|e| fail(c, e))?;
-    let t = r.borrow().timeout("land");
-    crate::words::start_wait(c, crate::words::Wait::Land, t)
+    let t = r.borrow().timeout(|t| t.land_wait_s, 20.0);
+    start_wait(c, Wait::Land, t)
 }
 
 pub const WORDS: &[RobotWord] = &[

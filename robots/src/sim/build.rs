@@ -157,12 +157,8 @@ pub fn build(
     let mut world = SimWorld::new(scene, clock);
     let mut parts = vec![];
     let mut baxter_head: Option<usize> = None;
-    // The PR2 torso first, so that arms are built for the lift they will see.
-    let lift = configs
-        .iter()
-        .find(|c| c.part == Some(Pr2Part::Torso))
-        .map(|_| crate::pr2::START_LIFT)
-        .unwrap_or(crate::pr2::START_LIFT);
+    // Arms and torso alike start at this lift, so arms are built for the lift they will see.
+    let lift = crate::pr2::START_LIFT;
     for cfg in configs {
         let c = &cfg.config;
         let n = world.parts.len();

@@ -236,11 +236,7 @@ impl Arm for SimPart {
     fn solve_ik(&self, pose: &Pose) -> Result<Option<Vec<f64>>, RobotError> {
         // Solving can take a few milliseconds: do it on a copy, outside the world's lock.
         let (chain, joints, neutral) = self.arm(|a, _| (a.chain.clone(), a.joints.clone(), a.neutral.clone()))?;
-        let p = crate::kinematics::IkParams::default();
-        Ok(crate::kinematics::solve_from_seeds(&chain, pose, Some(&joints), &neutral, &p)
-            .ok()
-            .flatten()
-            .map(|s| s.joints))
+        Ok(super::parts::seeded_ik(&chain, &joints, &neutral, pose))
     }
 }
 

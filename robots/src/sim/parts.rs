@@ -61,6 +61,11 @@ impl EeSim {
     }
 }
 
+/// The reachability solve of §5.1 for a chain at `joints`.
+pub fn seeded_ik(chain: &Chain, joints: &[f64], neutral: &[f64], pose: &Pose) -> Option<Vec<f64>> {
+    solve_from_seeds(chain, pose, Some(joints), neutral, &IkParams::default()).ok().flatten().map(|s| s.joints)
+}
+
 /// Which arm model: it decides the approach axis and the chain's dependence on the torso.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ArmKind {
@@ -158,10 +163,7 @@ impl ArmSim {
 
     /// §5.1: the first solution from the current joints, the neutral pose, then the fixed seeds.
     pub fn solve_ik(&self, pose: &Pose) -> Option<Vec<f64>> {
-        solve_from_seeds(&self.chain, pose, Some(&self.joints), &self.neutral, &IkParams::default())
-            .ok()
-            .flatten()
-            .map(|s| s.joints)
+        seeded_ik(&self.chain, &self.joints, &self.neutral, pose)
     }
 
     /// One tick of motion (§4.3, §7.2): Pose mode follows the setpoint through the IK seeded

@@ -148,7 +148,7 @@ pub const WORDS: &[RobotWord] = &[
         GRIPPER,
         "wait for a fresh gripper sample, then until still for 0.25 s (5 s)",
         |c, r| {
-            let t = r.borrow().timeout("gripper_wait");
+            let t = r.borrow().timeout(|t| t.gripper_wait_s, 5.0);
             wait::start(c, Wait::GripperStill, t, -1.0, 0.0)
         },
     ),
@@ -242,7 +242,7 @@ pub const WORDS: &[RobotWord] = &[
         "wait for a camera frame newer than the call (5 s)",
         |c, r| {
             camera(c, r)?.set_subscribed(true).map_err(|e| fail(c, e))?;
-            let t = r.borrow().timeout("fresh");
+            let t = r.borrow().timeout(|t| t.fresh_state_s, 5.0);
             wait::start(c, Wait::ImageFresh, t, 0.0, 0.0)
         },
     ),

@@ -60,10 +60,21 @@ fn o_rotate(ctx: &mut Ctx, robot: &RobotRef, axis: Vector3<f64>, sign: f64) -> R
     rotate(ctx, robot, axis, sign * g)
 }
 
-fn set_grid(ctx: &mut Ctx, robot: &RobotRef, g: f64) -> Result<(), RuntimeError> {
+fn set_grid(robot: &RobotRef, g: f64) -> Result<(), RuntimeError> {
     robot.borrow_mut().grid = g;
-    let _ = ctx;
     Ok(())
+}
+
+/// `getSpeed`, `currentSpeed`.
+fn get_speed(ctx: &mut Ctx, robot: &RobotRef) -> Result<(), RuntimeError> {
+    let v = the_ee(ctx, robot)?.speed_ratio().map_err(|e| fail(ctx, e))?;
+    ctx.push_double(v);
+    Ok(())
+}
+
+/// `stay`, `setCurrentPoseToTruePose`.
+fn stay(ctx: &mut Ctx, robot: &RobotRef) -> Result<(), RuntimeError> {
+    the_ee(ctx, robot)?.hold().map_err(|e| fail(ctx, e))
 }
 
 fn pop_in_range(ctx: &mut Ctx, what: &str, lo: f64, hi: f64, open_low: bool) -> Result<f64, RuntimeError> {
@@ -102,7 +113,7 @@ fn assume_named(ctx: &mut Ctx, robot: &RobotRef, key: &str) -> Result<(), Runtim
 /// `waitUntilAtCurrentPosition`: MOVING, then parks until at the target.
 pub fn wait_at_target(ctx: &mut Ctx, robot: &RobotRef) -> Result<(), RuntimeError> {
     the_ee(ctx, robot)?.set_moving().map_err(|e| fail(ctx, e))?;
-    let t = robot.borrow().timeout("wait");
+    let t = robot.borrow().wait_timeout();
     wait::start(ctx, Wait::AtTarget, t, 0.0, 0.0)
 }
 
@@ -149,10 +160,6 @@ fn change_to_height(ctx: &mut Ctx, robot: &RobotRef, i: i64) -> Result<(), Runti
     set_target(ctx, robot, t)
 }
 
-fn preset(ctx: &mut Ctx, robot: &RobotRef, g: f64) -> Result<(), RuntimeError> {
-    set_grid(ctx, robot, g)
-}
-
 macro_rules! step {
     ($name:literal, $doc:literal, $d:expr) => {
         w($name, "( -- )", EE, $doc, |c, r| shift(c, r, $d))
@@ -170,7 +177,7 @@ macro_rules! orot {
 }
 macro_rules! grid {
     ($name:literal, $g:literal) => {
-        w($name, "( -- )", EE, concat!("gridSize := ", stringify!($g)), |c, r| preset(c, r, $g))
+        w($name, "( -- )", EE, concat!("gridSize := ", stringify!($g)), |_, r| set_grid(r, $g))
     };
 }
 macro_rules! speed {
@@ -252,10 +259,8 @@ pub const WORDS: &[RobotWord] = &[
         c.drop_args(7);
         Ok(())
     }),
-    w("stay", "( -- )", EE, "target := true pose", |c, r| the_ee(c, r)?.hold().map_err(|e| fail(c, e))),
-    w("setCurrentPoseToTruePose", "( -- )", EE, "target := true pose", |c, r| {
-        the_ee(c, r)?.hold().map_err(|e| fail(c, e))
-    }),
+    w("stay", "( -- )", EE, "target := true pose", stay),
+    w("setCurrentPoseToTruePose", "( -- )", EE, "target := true pose", stay),
     step!("xUp", "target x += gridSize (config frame)", [1.0, 0.0, 0.0]),
     step!("xDown", "target x -= gridSize (config frame)", [-1.0, 0.0, 0.0]),
     step!("yUp", "target y += gridSize (config frame)", [0.0, 1.0, 0.0]),
@@ -288,7 +293,7 @@ pub const WORDS: &[RobotWord] = &[
     }),
     w("setGridSize", "( g -- )", EE, "gridSize := g, 0 < g ≤ 1", |c, r| {
         let g = pop_in_range(c, "grid size", 0.0, 1.0, true)?;
-        set_grid(c, r, g)
+        set_grid(r, g)
     }),
     grid!("setGridSizeNowThatsCoarse", 0.08),
     grid!("setGridSizeEvenCoarser", 0.04),
@@ -342,11 +347,11 @@ pub const WORDS: &[RobotWord] = &[
         },
     ),
     w("comeToStop", "( -- )", EE, "park until the movement state is STOPPED or BLOCKED (30 s is an error)", |c, r| {
-        let t = r.borrow().timeout("come_to_stop");
+        let t = r.borrow().timeout(|t| t.come_to_stop_s, 30.0);
         wait::start(c, Wait::Stop, t, 0.0, 0.0)
     }),
     w("comeToHover", "( -- )", EE, "park until the movement state is HOVERING (3 s is an error)", |c, r| {
-        let t = r.borrow().timeout("come_to_hover");
+        let t = r.borrow().timeout(|t| t.come_to_hover_s, 3.0);
         wait::start(c, Wait::Hover, t, 0.0, 0.0)
     }),
     w("movementState", "( -- \"STOPPED\" )", EE, "ARMED, MOVING, HOVERING, STOPPED or BLOCKED", |c, r| {
@@ -372,7 +377,7 @@ pub const WORDS: &[RobotWord] = &[
         EE,
         "wait for a true-pose sample newer than the call (5 s)",
         |c, r| {
-            let t = r.borrow().timeout("fresh");
+            let t = r.borrow().timeout(|t| t.fresh_state_s, 5.0);
             wait::start(c, Wait::EndpointFresh, t, 0.0, 0.0)
         },
     ),
@@ -380,16 +385,8 @@ pub const WORDS: &[RobotWord] = &[
         let v = pop_in_range(c, "speed ratio", 0.0, 1.0, true)?;
         set_speed(c, r, v)
     }),
-    w("getSpeed", "( -- r )", EE, "the speed ratio (alias currentSpeed)", |c, r| {
-        let v = the_ee(c, r)?.speed_ratio().map_err(|e| fail(c, e))?;
-        c.push_double(v);
-        Ok(())
-    }),
-    w("currentSpeed", "( -- r )", EE, "the speed ratio (alias of getSpeed)", |c, r| {
-        let v = the_ee(c, r)?.speed_ratio().map_err(|e| fail(c, e))?;
-        c.push_double(v);
-        Ok(())
-    }),
+    w("getSpeed", "( -- r )", EE, "the speed ratio (alias currentSpeed)", get_speed),
+    w("currentSpeed", "( -- r )", EE, "the speed ratio (alias of getSpeed)", get_speed),
     speed!("hundredthImpulse", 0.01),
     speed!("tenthImpulse", 0.1),
     speed!("quarterImpulse", 0.25),

@@ -139,7 +139,7 @@ pub const WORDS: &[RobotWord] = &[
         HEAD,
         "park until pan and tilt are within 0.01 rad of their targets (10 s)",
         |c, r| {
-            let t = r.borrow().timeout("head");
+            let t = r.borrow().timeout(|t| t.head_wait_s, 10.0);
             wait::start(c, Wait::HeadAtTarget, t, 0.0, 0.0)
         },
     ),
@@ -221,7 +221,7 @@ pub const WORDS: &[RobotWord] = &[
         Ok(())
     }),
     w("waitUntilTorsoAtCurrentPosition", "( -- )", TORSO, "park until within 0.005 m of the target (60 s)", |c, r| {
-        let t = r.borrow().timeout("torso");
+        let t = r.borrow().timeout(|t| t.torso_wait_s, 60.0);
         wait::start(c, Wait::TorsoAtTarget, t, 0.0, 0.0)
     }),
 ];

@@ -56,7 +56,7 @@ pub const WORDS: &[RobotWord] = &[
                 return Err(fail(c, RobotError::NoMachine { name, ros2_off: true }));
             }
             // The name stays below the wait's state for the polling word.
-            let t = r.borrow().timeout("machine_idle");
+            let t = r.borrow().timeout(|t| t.machine_idle_s, 300.0);
             wait::start(c, Wait::MachineIdle, t, 0.0, 0.0)
         },
     ),

@@ -37,8 +37,8 @@ pub enum Needs {
     Cap(Capability),
     /// A capability, on one robot kind.
     KindCap(Kind, Capability),
-    /// Either of two kinds (the drones).
-    Kinds(Kind, Kind),
+    /// One robot kind.
+    Kind(Kind),
 }
 
 /// One row of a word table.
@@ -68,7 +68,7 @@ fn full_doc(word: &RobotWord) -> String {
         Needs::Robot => "any robot config".to_string(),
         Needs::Cap(c) => format!("needs the {c} capability"),
         Needs::KindCap(k, c) => format!("{} only; needs the {c} capability", k.name()),
-        Needs::Kinds(a, b) => format!("{} and {} only", a.name(), b.name()),
+        Needs::Kind(k) => format!("{} only", k.name()),
     };
     format!("{} ({needs})", word.doc)
 }
@@ -84,11 +84,6 @@ pub fn register_table(registry: &mut Registry, table: &'static [RobotWord]) -> R
         })?;
     }
     Ok(())
-}
-
-/// Every table of a pack, for docs and tests.
-pub fn word_names(tables: &[&'static [RobotWord]]) -> Vec<&'static str> {
-    tables.iter().flat_map(|t| t.iter().map(|w| w.name)).collect()
 }
 
 /// The robot state of the running machine, or the error for a machine without a config.
@@ -133,11 +128,11 @@ fn check_needs(ctx: &Ctx, robot: &RobotRef, needs: Needs) -> Result<(), RuntimeE
                 Ok(())
             }
         }
-        Needs::Kinds(a, b) => {
-            if cfg.kind == a || cfg.kind == b {
+        Needs::Kind(k) => {
+            if cfg.kind == k {
                 Ok(())
             } else {
-                Err(wrong_kind(a))
+                Err(wrong_kind(k))
             }
         }
     }

@@ -195,6 +195,18 @@ impl RobotSession {
         }
     }
 
+    /// Paced mode (§2.2): steps the world once if sim time is a tick or more behind `due` (the
+    /// sim time wall time says it should be); otherwise the seconds until the next tick is due.
+    pub fn pace(&mut self, due: f64) -> Option<f64> {
+        let next = self.time() + crate::sim::DT;
+        if next <= due {
+            self.step_world();
+            None
+        } else {
+            Some(next - due)
+        }
+    }
+
     /// Sim time (s).
     pub fn time(&self) -> f64 {
         self.clock.seconds()

@@ -3,7 +3,7 @@
 //! share (the e-stop latch, who is idle, the post office).
 
 use crate::capability::{AiboPose, Pose, RobotHandles};
-use crate::config::RobotConfig;
+use crate::config::{RobotConfig, TimeoutsConfig};
 use back_lang::PostOffice;
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -100,36 +100,14 @@ impl RobotMachine {
         self.handles.name().to_string()
     }
 
-    /// The timeout of a wait (`[timeouts]` key, or `end_effector.wait_timeout_s`).
-    pub fn timeout(&self, key: &str) -> f64 {
-        let c = &self.handles.config.config;
-        let t = c.timeouts.clone().unwrap_or_default();
-        let v = match key {
-            "wait" => c.end_effector.as_ref().and_then(|e| e.wait_timeout_s),
-            "come_to_stop" => t.come_to_stop_s,
-            "come_to_hover" => t.come_to_hover_s,
-            "gripper_still" => t.gripper_still_s,
-            "gripper_wait" => t.gripper_wait_s,
-            "head" => t.head_wait_s,
-            "torso" => t.torso_wait_s,
-            "takeoff" => t.takeoff_wait_s,
-            "land" => t.land_wait_s,
-            "machine_idle" => t.machine_idle_s,
-            "fresh" => t.fresh_state_s,
-            _ => None,
-        };
-        v.unwrap_or(match key {
-            "wait" => 60.0,
-            "come_to_stop" => 30.0,
-            "come_to_hover" => 3.0,
-            "gripper_still" => 0.25,
-            "gripper_wait" => 5.0,
-            "head" => 10.0,
-            "torso" => 60.0,
-            "takeoff" => 10.0,
-            "land" => 20.0,
-            "machine_idle" => 300.0,
-            _ => 5.0,
-        })
+    /// A wait timeout of `[timeouts]` (the resolved config has every key its capabilities use;
+    /// `default` is §4.6's figure for a key the kind has no reason to set).
+    pub fn timeout(&self, pick: fn(&TimeoutsConfig) -> Option<f64>, default: f64) -> f64 {
+        self.handles.config.config.timeouts.as_ref().and_then(pick).unwrap_or(default)
+    }
+
+    /// `waitUntilAtCurrentPosition`'s timeout (`end_effector.wait_timeout_s`, 60 s).
+    pub fn wait_timeout(&self) -> f64 {
+        self.handles.config.config.end_effector.as_ref().and_then(|e| e.wait_timeout_s).unwrap_or(60.0)
     }
 }

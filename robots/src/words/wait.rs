@@ -5,7 +5,7 @@
 
 use super::robot_of;
 use super::state::RobotRef;
-use crate::capability::{at_target, FlightState, MovementState, RobotError};
+use crate::capability::{angle_metric, at_target, FlightState, MovementState, RobotError};
 use crate::sim::DT;
 use back_lang::{Ctx, RuntimeError, Value};
 
@@ -175,9 +175,7 @@ fn timeout_error(robot: &RobotRef, wait: Wait, after: f64, name: Option<&str>) -
                     let t = ee.true_pose().ok()?.value;
                     let c = ee.target().ok()?;
                     let e = (t.translation.vector - c.translation.vector).norm();
-                    let (a, b) = (t.rotation.coords, c.rotation.coords);
-                    let m: f64 = a.iter().zip(b.iter()).map(|(x, y)| (x.abs() - y.abs()).powi(2)).sum();
-                    Some((e, m.sqrt(), ee.movement_state().ok()?))
+                    Some((e, angle_metric(&t, &c), ee.movement_state().ok()?))
                 })
                 .unwrap_or((f64::NAN, f64::NAN, MovementState::Blocked));
             format!(
@@ -240,7 +238,7 @@ fn check(
             if s.value.moving || slots.0 < start {
                 slots.0 = now;
             }
-            Ok(!s.value.moving && now - slots.0 >= r.timeout("gripper_still") - 1e-9)
+            Ok(!s.value.moving && now - slots.0 >= r.timeout(|t| t.gripper_still_s, 0.25) - 1e-9)
         }
         Wait::ImageFresh => {
             let c = h.camera.as_ref().ok_or_else(|| none("camera"))?;
