@@ -3,6 +3,7 @@
 #![allow(clippy::unwrap_used, clippy::needless_range_loop)]
 
 mod common;
+use back_robots::sim::PartModel;
 use common::*;
 
 const HOME: [f64; 7] = [0.334217, 0.75386, 0.0362593, -0.00125253, 0.999999, -0.000146851, 0.000236656];
@@ -189,22 +190,87 @@ fn two_busy_machines_both_make_progress() {
     assert!(a > 0.0 && b > 0.0 && a.max(b) <= 2.0 * a.min(b), "{a} {b}");
 }
 
+/// A trace cut into its passes in x: the x where each run of one direction of motion in x ends.
+fn x_turns(trace: &[back_robots::sim::TraceSample]) -> Vec<f64> {
+    let mut turns: Vec<f64> = vec![];
+    let mut direction = 0.0;
+    for w in trace.windows(2) {
+        let dx = w[1].pose.translation.x - w[0].pose.translation.x;
+        if dx.abs() < 1e-9 {
+            continue;
+        }
+        if dx.signum() != direction {
+            direction = dx.signum();
+            turns.push(w[0].pose.translation.x);
+        }
+        *turns.last_mut().unwrap() = w[1].pose.translation.x;
+    }
+    turns
+}
+
 #[test]
-#[ignore = "open: the right arm's IK finds no solution at (0.206, -0.471, 0.070) during §9.1; see the issue note"]
-fn eins_raster_runs_on_both_arms() {
+fn eins_raster_runs_on_both_arms_and_the_right_arm_stops_at_its_unreachable_last_step() {
     let mut s = session("baxter", None);
     let init = include_str!("fixtures/fake_ir_scan.back");
     for i in 0..2 {
         s.submit(i, "<fixture>", init).unwrap();
     }
-    s.run_stepped(100.0);
+    s.run_stepped(1.0);
     for i in 0..2 {
-        s.submit(i, "<t>", "fakeIrScan_init fakeIrScan").unwrap();
+        s.submit(i, "<t>", "fakeIrScan_init").unwrap();
     }
-    let errs: Vec<_> =
-        s.run_stepped(600.0).into_iter().filter(|e| matches!(e, back_robots::words::Event::Error(..))).collect();
-    assert!(errs.is_empty(), "{errs:?}");
+    s.run_stepped(1.0);
+    // The init sets targets without waiting: let the arms get there.
+    for _ in 0..2000 {
+        s.step_world();
+    }
+    // Where each trace stands when the raster begins.
+    let begin: Vec<usize> =
+        s.world.as_ref().unwrap().lock().unwrap().traces.iter().map(|t| t.len().saturating_sub(1)).collect();
+    for i in 0..2 {
+        s.submit(i, "<t>", "fakeIrScan").unwrap();
+    }
+    let errs: Vec<_> = s
+        .run_stepped(600.0)
+        .into_iter()
+        .filter_map(|e| match e {
+            back_robots::words::Event::Error(m, e) => Some((m, e.message.clone())),
+            _ => None,
+        })
+        .collect();
     assert!(!s.busy());
+    // The last wait ends 5 cm short: let the arms finish their last step.
+    for _ in 0..500 {
+        s.step_world();
+    }
+    // The right arm's raster ends at x = 0.206, y = -0.471: one centimetre past where its elbow
+    // (e1 <= 2.618) can fold with the gripper pointing down, so the chain of §7.2 has no
+    // solution for the spec's last step and the limiter refuses it (§5.1).
+    assert_eq!(
+        errs,
+        [(
+            "baxter_right".to_string(),
+            "`yUp`: target (0.206, -0.471, 0.070) is not reachable by `baxter_right` (no joint solution within limits); target unchanged".to_string()
+        )]
+    );
+    // Three passes of +0.4 m and -0.4 m in x, each followed by a +0.04 m step in y. The waits
+    // end 5 cm short (`0.05 setW1GoThresh`), so the next row starts before the arm stops and
+    // the corners are cut by up to 5 cm.
+    let w = s.world.as_ref().unwrap().lock().unwrap();
+    for (name, y_steps) in [("baxter_left", 6.0), ("baxter_right", 5.0)] {
+        let k = w.part_index(name).unwrap();
+        let trace = &w.traces[k][begin[k]..];
+        let (first, last) = (trace[0].pose.translation, trace.last().unwrap().pose.translation);
+        let turns = x_turns(trace);
+        assert_eq!(turns.len(), 6, "{name}: {turns:?}");
+        for (k, x) in turns.iter().enumerate() {
+            let row_end = if k % 2 == 0 { first.x + 0.4 } else { first.x };
+            assert!((x - row_end).abs() <= 0.05 + 1e-9, "{name}: pass {k} turns at {x}, row end {row_end}");
+        }
+        assert!(trace.windows(2).all(|p| p[1].pose.translation.y >= p[0].pose.translation.y - 1e-12), "{name}");
+        assert!((last.y - first.y - 0.04 * y_steps).abs() < 1e-6, "{name}: {first:?} {last:?}");
+        assert!((last.x - first.x).abs() < 1e-6, "{name}: ends at {last:?}, began at {first:?}");
+    }
 }
 
 #[test]
@@ -221,24 +287,50 @@ fn the_dissertation_raster_reads_the_block_on_sixteen_points() {
 }
 
 #[test]
-#[ignore = "open: only one block reaches the output pile within 600 s; see the issue note"]
 fn the_infinite_scan_moves_three_blocks_to_the_output_pile() {
-    let mut s = session("baxter_left", Some("infinite_scan"));
+    let (mut s, _out) = session_captured("baxter_left", Some("infinite_scan"));
     let prog = include_str!("../back/infinite_scan_sim.back");
     s.submit(0, "<infinite_scan>", prog).unwrap();
     let mut placed = 0.0;
-    for _ in 0..60 {
-        s.run_stepped(10.0);
+    let mut errors = vec![];
+    while placed < 3.0 && s.time() < 600.0 {
+        errors.extend(s.run_stepped(1.0).into_iter().filter(|e| matches!(e, back_robots::words::Event::Error(..))));
         placed = s.machines[0].variable("placed").map(num).unwrap_or(0.0);
-        if placed >= 3.0 {
-            break;
-        }
     }
-    assert_eq!(placed, 3.0);
+    assert!(errors.is_empty(), "{errors:?}");
+    assert_eq!(placed, 3.0, "at {} s", s.time());
+    // The last block has been let go; stop the endless loop over the empty input pile.
+    s.estop();
     let w = s.world.as_ref().unwrap().lock().unwrap();
-    for (k, name) in ["block1", "block2", "block3"].iter().enumerate() {
-        let _ = k;
+    let at = |p: &[f64; 3], x: f64, y: f64| (p[0] - x).hypot(p[1] - y) <= 0.01;
+    for (slot, name) in ["block1", "block2", "block3"].iter().enumerate() {
         let o = w.object(name).unwrap();
-        assert!(o.position[0] > 0.4, "{name} in the output pile: {:?}", o.position);
+        assert!(at(&o.position, 0.475 + 0.1 * slot as f64, 0.36875), "{name} at {:?}", o.position);
+        assert!((0..3).all(|k| !at(&o.position, -0.35 + 0.1 * k as f64, 0.56875)), "{name}");
+        let released_in_play = w
+            .events
+            .iter()
+            .filter(|e| match e {
+                back_robots::sim::SimEvent::Released { object, pose, .. } => {
+                    object == name && (pose.translation.x - 0.28125).hypot(pose.translation.y - 0.80125) <= 0.01
+                }
+                _ => false,
+            })
+            .count();
+        assert_eq!(released_in_play, 1, "{name}");
     }
+}
+
+#[test]
+fn a_move_whose_straight_line_leaves_the_workspace_ends_on_target_through_joint_space() {
+    let mut s = session("baxter_left", None);
+    let program = "0.001 setW1GoThresh 0.475 0.36875 0.2163 0 1 0 0 moveToEEPose waitUntilAtCurrentPosition
+        -0.35 0.56875 0.2163 0 1 0 0 moveToEEPose waitUntilAtCurrentPosition truePose";
+    let e = run(&mut s, 0, program, 120.0);
+    assert!(e.is_empty(), "{e:?}");
+    let p = top_pose(&s, 0);
+    assert!((p[0] + 0.35).hypot(p[1] - 0.56875) < 0.002 && (p[2] - 0.2163).abs() < 0.002, "{p:?}");
+    let w = s.world.as_ref().unwrap().lock().unwrap();
+    let PartModel::Arm(arm) = &w.parts[0].model else { panic!("an arm") };
+    assert!(arm.detour.is_none() && arm.ik_failures == 0);
 }

@@ -12,6 +12,11 @@ pub struct Fence {
 }
 
 impl Fence {
+    /// True when `p` lies inside every bounded axis.
+    pub fn contains(&self, p: [f64; 3]) -> bool {
+        self.check("", p).is_ok()
+    }
+
     /// Ok when every bounded axis holds `lo <= p <= hi`; otherwise the first crossed side,
     /// x before y before z, low before high.
     pub fn check(&self, config: &str, p: [f64; 3]) -> Result<(), RobotError> {

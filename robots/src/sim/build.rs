@@ -143,6 +143,10 @@ fn arm(cfg: &RobotConfig, kind: ArmKind, side: Side, lift: f64) -> ArmSim {
         range: cfg.has(Capability::Range).then(|| range(c)).flatten(),
         camera: cfg.has(Capability::Camera).then(|| camera(c, &cam_name)).flatten(),
         ik_failures: 0,
+        target_solution: None,
+        detour: None,
+        failed_setpoint: None,
+        fence: cfg.fence(),
     }
 }
 

@@ -236,7 +236,11 @@ impl Arm for SimPart {
     fn solve_ik(&self, pose: &Pose) -> Result<Option<Vec<f64>>, RobotError> {
         // Solving can take a few milliseconds: do it on a copy, outside the world's lock.
         let (chain, joints, neutral) = self.arm(|a, _| (a.chain.clone(), a.joints.clone(), a.neutral.clone()))?;
-        Ok(super::parts::seeded_ik(&chain, &joints, &neutral, pose))
+        let solution = super::parts::seeded_ik(&chain, &joints, &neutral, pose);
+        if let Some(q) = &solution {
+            self.arm(|a, _| a.target_solution = Some((*pose, q.clone())))?;
+        }
+        Ok(solution)
     }
 }
 

@@ -2,7 +2,7 @@
 //! with their joint model, gripper, range ray and camera; heads, the PR2 base and torso.
 
 use crate::capability::{
-    step_setpoint, CameraModel, ControlMode, Dof, Frame, MovementThresholds, MovementTracker, Pose, SpeedLimits,
+    step_setpoint, CameraModel, ControlMode, Dof, Fence, Frame, MovementThresholds, MovementTracker, Pose, SpeedLimits,
 };
 use crate::kinematics::{solve, solve_from_seeds, Chain, IkParams};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -150,6 +150,16 @@ pub struct ArmSim {
     pub camera: Option<CameraSim>,
     /// Consecutive ticks without an IK solution for the setpoint.
     pub ik_failures: u64,
+    /// The joints the limiter's reachability check found for the last target it passed, and
+    /// that target.
+    pub target_solution: Option<(Pose, Vec<f64>)>,
+    /// Set while the arm goes to `target` in joint space because the straight line to it left
+    /// the reachable workspace.
+    pub detour: Option<Pose>,
+    /// The last setpoint no seed solved, so a stuck arm does not repeat the full solve.
+    pub failed_setpoint: Option<Pose>,
+    /// The config's fence: a detour stops (and the arm turns BLOCKED) rather than leave it.
+    pub fence: Fence,
 }
 
 impl ArmSim {
@@ -175,16 +185,34 @@ impl ArmSim {
                 if setpoint == self.ee.truth {
                     return;
                 }
-                let quick = solve(&self.chain, &setpoint, &self.joints, &IkParams::default()).ok().flatten();
-                let found = quick.map(|s| s.joints).or_else(|| self.solve_ik(&setpoint));
-                match found {
+                if self.detour == Some(self.ee.target) {
+                    self.detour_step(dt);
+                    return;
+                }
+                self.detour = None;
+                if self.failed_setpoint == Some(setpoint) {
+                    self.ik_failures += 1;
+                    return;
+                }
+                let params = IkParams::default();
+                let from = |seed: &[f64]| solve(&self.chain, &setpoint, seed, &params).ok().flatten().map(|s| s.joints);
+                match from(&self.joints).or_else(|| self.solve_ik(&setpoint)) {
                     Some(q) => {
                         self.joints = q;
                         self.ee.truth = setpoint;
                         self.ik_failures = 0;
                     }
+                    // The straight line left the workspace, but the target has a solution: go
+                    // there in joint space, as a real arm's joint controller would.
+                    None if self.target_solution.as_ref().is_some_and(|(t, _)| *t == self.ee.target) => {
+                        self.detour = Some(self.ee.target);
+                        self.detour_step(dt);
+                    }
                     // Unreachable: the arm stops where it is; the tracker turns BLOCKED.
-                    None => self.ik_failures += 1,
+                    None => {
+                        self.failed_setpoint = Some(setpoint);
+                        self.ik_failures += 1;
+                    }
                 }
             }
             ControlMode::Joints => {
@@ -196,18 +224,46 @@ impl ArmSim {
                 if self.ee.blocked || !self.ee.commands {
                     return;
                 }
-                let r = self.ee.speed.ratio;
-                for ((q, t), v) in self.joints.iter_mut().zip(&self.joint_target).zip(&self.joint_speeds) {
-                    let step = v * r * dt;
-                    let d = t - *q;
-                    *q = if d.abs() <= step { *t } else { *q + step * d.signum() };
-                }
+                let goal = self.joint_target.clone();
+                self.step_joints_toward(&goal, dt);
                 if let Ok(p) = self.chain.forward(&self.joints) {
                     self.ee.truth = p;
                 }
                 if let Ok(p) = self.chain.forward(&self.joint_target) {
                     self.ee.target = p;
                 }
+            }
+        }
+    }
+
+    /// Each joint one tick of its speed limit closer to `goal`.
+    fn step_joints_toward(&mut self, goal: &[f64], dt: f64) {
+        let r = self.ee.speed.ratio;
+        for ((q, t), v) in self.joints.iter_mut().zip(goal).zip(&self.joint_speeds) {
+            let step = v * r * dt;
+            let d = t - *q;
+            *q = if d.abs() <= step { *t } else { *q + step * d.signum() };
+        }
+    }
+
+    /// One tick of a joint-space detour to the target's solution; the true pose follows the
+    /// joints, and lands on the target with them.
+    fn detour_step(&mut self, dt: f64) {
+        let Some((_, goal)) = self.target_solution.clone() else { return };
+        let before = self.joints.clone();
+        self.step_joints_toward(&goal, dt);
+        let pose = if self.joints == goal { Ok(self.ee.target) } else { self.chain.forward(&self.joints) };
+        match pose {
+            Ok(p) if self.fence.contains(p.translation.vector.into()) => {
+                self.ee.truth = p;
+                self.ik_failures = 0;
+                if self.joints == goal {
+                    self.detour = None;
+                }
+            }
+            _ => {
+                self.joints = before;
+                self.ik_failures += 1;
             }
         }
     }

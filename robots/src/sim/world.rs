@@ -133,6 +133,8 @@ pub struct SimWorld {
     /// Every range reading taken by `eeRange` (time, part, value), for tests.
     pub range_log: Vec<(f64, String, f64)>,
     pub display: DisplayState,
+    /// Keep `traces` and `range_log` (tests turn it on; off by default so a long session does
+    /// not grow without bound).
     pub tracing: bool,
     renderer: Arc<dyn FrameRenderer>,
     rng: u64,
@@ -156,7 +158,7 @@ impl SimWorld {
                 fan: "auto".into(),
                 ..Default::default()
             },
-            tracing: true,
+            tracing: false,
             renderer: Arc::new(FlatRenderer),
             rng,
         }

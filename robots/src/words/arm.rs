@@ -181,8 +181,10 @@ pub const WORDS: &[RobotWord] = &[
             let out = v.value.range.unwrap_or(rs.out_of_range_value());
             if let Some(sim) = r.borrow().handles.sim.clone() {
                 if let Ok(mut w) = sim.world().lock() {
-                    let t = w.time();
-                    w.range_log.push((t, sim_name(r), out));
+                    if w.tracing {
+                        let t = w.time();
+                        w.range_log.push((t, sim_name(r), out));
+                    }
                 }
             }
             c.push_double(out);

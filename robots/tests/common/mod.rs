@@ -8,8 +8,16 @@ use back_robots::words::{robot_builtins, session_for_robot, Event, RobotSession}
 pub fn session(robot: &str, scene: Option<&str>) -> RobotSession {
     let b = robot_builtins().expect("builtins");
     let mut s = session_for_robot(b, robot, scene, &|_| Ok(())).expect("session");
+    trace(&s);
     s.run_stepped(1.0);
     s
+}
+
+/// Turns on the world's true-pose traces and range log.
+fn trace(s: &RobotSession) {
+    if let Some(w) = &s.world {
+        w.lock().unwrap().tracing = true;
+    }
 }
 
 /// Like `session`, with each machine's output captured.
@@ -22,6 +30,7 @@ pub fn session_captured(robot: &str, scene: Option<&str>) -> (RobotSession, Vec<
         vm.set_output(Box::new(c.clone()));
         outs.push(c);
     }
+    trace(&s);
     s.run_stepped(1.0);
     (s, outs)
 }
