@@ -279,6 +279,10 @@ pub fn is_identifier(s: &str) -> bool {
         && cs.all(|c| c.is_ascii_alphanumeric() || c == '_')
 }
 
+/// The spellings the compiler reads as structure (§2.5) rather than as words: no word may take
+/// them, and no symbol in source can have them.
+pub const STRUCTURE_TOKENS: &[&str] = &["(", ")", "{", "}", "|B", "oP", "cP", "oB", "cB", "sB", "*/"];
+
 /// Reads a number token (§2.4): `Ok(None)` when the token is not a number at all.
 pub fn parse_number(tok: &str) -> Result<Option<Value>, String> {
     let body = tok.strip_prefix(['+', '-']).unwrap_or(tok);

@@ -123,7 +123,7 @@ impl Registry {
             let bad = n.is_empty()
                 || n.chars().any(|c| matches!(c, ' ' | '\t' | '\n' | '\r' | '\x0C' | '\x0B' | '"'))
                 || n.starts_with("/*")
-                || matches!(*n, "(" | ")" | "{" | "}" | "|B" | "oP" | "cP" | "oB" | "cB" | "sB" | "*/")
+                || crate::compiler::STRUCTURE_TOKENS.contains(n)
                 || !matches!(crate::compiler::parse_number(n), Ok(None));
             if bad {
                 return Err(RegistryError(format!("`{n}` cannot be the name of a word")));

@@ -1,6 +1,7 @@
 //! The round-trip law (§3.6): for generated values, running the text of `repr` pushes an
 //! identical value. Symbols and word references are checked inside a compound (exception 1).
 
+use back_lang::compiler::STRUCTURE_TOKENS;
 use back_lang::{core_builtins, Builtins, Compound, Thread, Value, Vm};
 use proptest::prelude::*;
 use std::rc::Rc;
@@ -38,9 +39,12 @@ fn double() -> impl Strategy<Value = f64> {
 }
 
 fn symbol() -> impl Strategy<Value = String> {
-    "[A-Za-z_][A-Za-z0-9_]{0,8}".prop_filter("not a builtin or a number", |s| {
+    // A source symbol is never a structure spelling such as `oB` (which reads as `{`).
+    "[A-Za-z_][A-Za-z0-9_]{0,8}".prop_filter("not a builtin, a structure token or a number", |s| {
         let b = builtins();
-        b.lookup(s).is_none() && !matches!(s.to_ascii_lowercase().as_str(), "inf" | "infinity" | "nan")
+        b.lookup(s).is_none()
+            && !STRUCTURE_TOKENS.contains(&s.as_str())
+            && !matches!(s.to_ascii_lowercase().as_str(), "inf" | "infinity" | "nan")
     })
 }
 
