@@ -56,7 +56,9 @@ usage:
   back test [PATHS]            run the Back test files under PATHS (default tests/back
                                and stdlib/tests): one line per test, then `N passed, N failed`
                                options: --timeout SECS (per test, default 60), --verbose,
-                               --filter TEXT (only tests whose name contains TEXT)
+                               --filter TEXT (only tests whose name contains TEXT);
+                               --robot NAME / --config FILE [--scene S] [--focus M]: each file
+                               on a fresh simulated robot (lockstep), on the focused machine
 
 robots (robots.md §2.1):
   back --robot NAME [PROG …]   one machine per config of NAME (baxter, pr2, aibo, pidrone,

@@ -1,8 +1,13 @@
 //! `back test [PATHS]`: runs Back test files, each in a fresh machine (with this binary's packs
 //! and the standard library), prints one line per test and the closing `N passed, N failed`.
+//! With `--robot NAME` / `--config FILE` each file gets a fresh robot session on the simulator
+//! instead, in lockstep, and runs on its focused machine.
 
+use crate::cli::Options;
 use crate::machine::{builtins, new_machine};
-use back_stdlib::{find_test_files, run_test_file, TestOutcome, DEFAULT_TEST_DIRS};
+use back_lang::{Tick, Vm};
+use back_robots::words::RobotSession;
+use back_stdlib::{find_test_files, run_test_file, TestBed, TestOutcome, DEFAULT_TEST_DIRS};
 use std::io::Write;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -13,13 +18,52 @@ struct TestArgs {
     verbose: bool,
     /// Only tests whose name contains this text run (files still run, so they register).
     filter: Option<String>,
+    /// The robot options (`--robot`, `--config`, `--scene`, `--focus`).
+    robots: Options,
+}
+
+/// A robot session as a test bed: each tick is one lockstep round of every machine and the
+/// world; the tests run on the focused machine, and other machines' errors go to stderr.
+struct RobotBed(RobotSession);
+
+impl TestBed for RobotBed {
+    fn machine(&mut self) -> &mut Vm {
+        self.0.focused()
+    }
+
+    fn tick(&mut self) -> Tick {
+        let s = &mut self.0;
+        let focus = s.machines[s.focus].name().to_string();
+        for e in s.lockstep_round() {
+            if !matches!(&e, back_robots::words::Event::Error(name, _) if *name == focus) {
+                eprint!("{}", crate::robots::event_text(&e, &focus));
+            }
+        }
+        match s.last_tick(s.focus) {
+            // The world has stepped: no wall time to wait for.
+            Some(Tick::Waiting(_)) => Tick::Yielded,
+            Some(t) => t.clone(),
+            None => Tick::Idle,
+        }
+    }
 }
 
 fn parse(args: &[String]) -> Result<TestArgs, String> {
-    let mut t = TestArgs { paths: vec![], timeout: Duration::from_secs(60), verbose: false, filter: None };
+    let mut t = TestArgs {
+        paths: vec![],
+        timeout: Duration::from_secs(60),
+        verbose: false,
+        filter: None,
+        robots: Options { fast: true, ..Options::default() },
+    };
     let mut it = args.iter();
     while let Some(a) = it.next() {
+        let mut value = |what: &str| it.next().cloned().ok_or(format!("{a} needs {what}"));
         match a.as_str() {
+            "--robot" => t.robots.robots.push(value("a robot or config name")?),
+            "--config" => t.robots.configs.push(value("a config file")?),
+            "--scene" => t.robots.scene = Some(value("a scene file or name")?),
+            "--focus" => t.robots.focus = Some(value("a machine name")?),
             "--timeout" => {
                 let v = it.next().ok_or("--timeout needs a number of seconds")?;
                 let secs: f64 = v.parse().map_err(|_| format!("--timeout needs a number of seconds, not `{v}`"))?;
@@ -78,6 +122,26 @@ pub fn main(args: &[String]) -> i32 {
         }
     };
     for file in files {
+        if t.robots.has_robots() {
+            match crate::robots::session(&t.robots) {
+                Ok(mut session) => {
+                    for vm in &mut session.machines {
+                        vm.set_output(Box::new(std::io::stdout()));
+                    }
+                    let mut bed = RobotBed(session);
+                    // The preludes and start programs first.
+                    while bed.0.busy() {
+                        bed.0.lockstep_round();
+                    }
+                    run_test_file(&file, &mut bed, t.timeout, t.filter.as_deref(), &mut report);
+                }
+                Err((m, _)) => {
+                    eprintln!("back test: {m}");
+                    return 2;
+                }
+            }
+            continue;
+        }
         match new_machine(b.clone(), false) {
             Ok(mut vm) => {
                 run_test_file(&file, &mut vm, t.timeout, t.filter.as_deref(), &mut report);

@@ -89,3 +89,23 @@ fn the_repository_back_tests_pass() {
     assert_eq!(o.status.code(), Some(0), "{out}");
     assert!(out.lines().last().is_some_and(|l| l.ends_with(" passed, 0 failed")), "{out}");
 }
+
+#[test]
+fn robot_test_files_run_on_a_fresh_simulated_robot_per_file() {
+    // robots.md §10 tests written in Back (see the files for which), on `baxter_left`.
+    let o = back_test(&["--robot", "baxter_left", "robots/tests/back/baxter_left"], &repo());
+    let out = text(&o.stdout);
+    assert!(!out.contains("FAIL"), "{out}{}", text(&o.stderr));
+    assert_eq!(out.lines().last(), Some("20 passed, 0 failed"), "{out}");
+    assert_eq!(o.status.code(), Some(0));
+    // A failing assertion on a robot machine is reported like any other.
+    let d = scratch("robot_fail");
+    std::fs::write(
+        d.join("t.back"),
+        "\"moved\" ( 0.1 setGridSize xUp waitUntilAtCurrentPosition truePose beeHome assertEq ) test",
+    )
+    .expect("file");
+    let o = back_test(&["--robot", "baxter_left", "t.back"], &d);
+    assert!(text(&o.stdout).starts_with("FAIL moved: `assertEq` failed: got "), "{}", text(&o.stdout));
+    assert_eq!(o.status.code(), Some(1));
+}

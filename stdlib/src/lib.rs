@@ -7,4 +7,4 @@ mod testing;
 
 pub use library::{install, FILES};
 pub use reference::{reference_markdown, stdlib_words, CORE_PRIMITIVES};
-pub use testing::{find_test_files, run_test_file, TestOutcome, DEFAULT_TEST_DIRS};
+pub use testing::{find_test_files, run_test_file, TestBed, TestOutcome, DEFAULT_TEST_DIRS};

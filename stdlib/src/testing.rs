@@ -97,18 +97,39 @@ fn runtime_location(at: &Location, e: &RuntimeError) -> String {
     }
 }
 
-/// Ticks `vm` until its call stack is empty. A runtime error, a pause, an interrupt or the
-/// deadline is a failure; the stacks are cleared after one so the next test starts clean.
-fn drive(vm: &mut Vm, timeout: Duration) -> Result<(), Failure> {
+/// What a test file runs on: the machine the tests run on, and how that machine advances. A lone
+/// machine ticks by itself; a robot session ticks every machine and steps its world.
+pub trait TestBed {
+    /// The machine the file and its tests run on.
+    fn machine(&mut self) -> &mut Vm;
+    /// One tick of that machine (with whatever else must advance alongside it).
+    fn tick(&mut self) -> Tick;
+}
+
+impl TestBed for Vm {
+    fn machine(&mut self) -> &mut Vm {
+        self
+    }
+    fn tick(&mut self) -> Tick {
+        Vm::tick(self)
+    }
+}
+
+/// Ticks the bed until its machine's call stack is empty. A runtime error, a pause, an
+/// interrupt or the deadline is a failure; the stacks are cleared after one so the next test
+/// starts clean.
+fn drive(bed: &mut dyn TestBed, timeout: Duration) -> Result<(), Failure> {
     let deadline = Instant::now() + timeout;
     let r = loop {
         if Instant::now() > deadline {
             break Err(Failure::plain(format!("timed out after {} s", timeout.as_secs_f64())));
         }
-        if let Some(e) = vm.deliver_mail().into_iter().next() {
+        if let Some(e) = bed.machine().deliver_mail().into_iter().next() {
             break Err(Failure::from_error(&e.into()));
         }
-        match vm.tick() {
+        let tick = bed.tick();
+        let vm = bed.machine();
+        match tick {
             Tick::Idle if vm.has_mail() => {}
             Tick::Idle => break Ok(()),
             Tick::Yielded | Tick::Budget => {}
@@ -125,19 +146,19 @@ fn drive(vm: &mut Vm, timeout: Duration) -> Result<(), Failure> {
         }
     };
     if r.is_err() {
-        vm.clear_stacks();
+        bed.machine().clear_stacks();
     }
     r
 }
 
-/// Runs the file at `path` on `vm` (a fresh machine with the library loaded), then each test it
+/// Runs the file at `path` on the bed's machine (a fresh machine with the library loaded), then each test it
 /// registered whose name contains `filter` (every test without one), in order, each starting
 /// from an empty data stack. `report` sees each outcome as it is known. A file that does not
 /// compile, or fails outside a test, is one failed outcome named by its path; the tests it
 /// registered before failing still run.
 pub fn run_test_file(
     path: &Path,
-    vm: &mut Vm,
+    bed: &mut dyn TestBed,
     timeout: Duration,
     filter: Option<&str>,
     report: &mut dyn FnMut(&TestOutcome),
@@ -157,22 +178,22 @@ pub fn run_test_file(
         }
     };
     if let Some(dir) = path.parent() {
-        vm.set_base_dir(Some(dir.to_path_buf()));
+        bed.machine().set_base_dir(Some(dir.to_path_buf()));
     }
-    let loaded = match vm.submit(&file_name, &text) {
+    let loaded = match bed.machine().submit(&file_name, &text) {
         Err(e) => Err(Failure::from_error(&e.into())),
-        Ok(()) => drive(vm, timeout),
+        Ok(()) => drive(bed, timeout),
     };
     if let Err(f) = loaded {
         emit(TestOutcome { name: file_name.clone(), failure: Some(f.message), detail: f.detail }, &mut outcomes);
     }
-    for (name, body) in registered_tests(vm) {
+    for (name, body) in registered_tests(bed.machine()) {
         if filter.is_some_and(|f| !name.contains(f)) {
             continue;
         }
-        vm.clear_stacks();
-        vm.submit_compound(body);
-        let r = drive(vm, timeout);
+        bed.machine().clear_stacks();
+        bed.machine().submit_compound(body);
+        let r = drive(bed, timeout);
         let (failure, detail) = match r {
             Ok(()) => (None, None),
             Err(f) => (Some(f.message), f.detail),

@@ -85,7 +85,7 @@ impl Default for Limits {
 }
 
 /// How a tick ended (§4.5).
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub enum Tick {
     Idle,
     Paused,

@@ -218,18 +218,36 @@ impl RobotSession {
         let mut all = vec![];
         let end = self.time() + max_time;
         loop {
-            let events = self.round();
-            all.extend(events);
+            all.extend(self.round());
             if !self.busy() || self.time() >= end {
                 break;
             }
-            // A round where some machine only used up its word budget runs again without time.
-            let parked = self.last.iter().all(|t| !matches!(t, Some(Tick::Budget)));
-            if parked {
+            if self.parked() {
                 self.step_world();
             }
         }
         all
+    }
+
+    /// True unless some machine only used up its word budget last round: such a round runs
+    /// again without time passing.
+    fn parked(&self) -> bool {
+        self.last.iter().all(|t| !matches!(t, Some(Tick::Budget)))
+    }
+
+    /// One round of stepped mode: every machine ticks, then, while some machine is busy, the
+    /// world steps unless a machine only used up its word budget.
+    pub fn lockstep_round(&mut self) -> Vec<Event> {
+        let events = self.round();
+        if self.busy() && self.parked() {
+            self.step_world();
+        }
+        events
+    }
+
+    /// What machine `i` did in the last round.
+    pub fn last_tick(&self, i: usize) -> Option<&Tick> {
+        self.last.get(i).and_then(Option::as_ref)
     }
 
     /// Submits text to machine `i` (a compile error changes nothing).
