@@ -104,10 +104,7 @@ impl Host {
     fn tick(&mut self, printer: &Printer) -> Tick {
         match self {
             Host::One(vm) => vm.tick(),
-            Host::Robots { s, started, sim0, estop, .. } => {
-                if estop.swap(false, Ordering::Relaxed) {
-                    s.estop();
-                }
+            Host::Robots { s, started, sim0, .. } => {
                 let focus = s.machines[s.focus].name().to_string();
                 for e in s.round() {
                     show(printer, crate::robots::event_text(&e, &focus));
@@ -401,13 +398,8 @@ pub fn main(opts: &Options) -> i32 {
             *f = s.machines[s.focus].name().to_string();
         }
         let sim0 = s.time();
-        Ok(Host::Robots {
-            s: Box::new(s),
-            started: Instant::now(),
-            sim0,
-            estop: Arc::new(AtomicBool::new(false)),
-            focus: focus2,
-        })
+        let estop = s.interrupt_handle();
+        Ok(Host::Robots { s: Box::new(s), started: Instant::now(), sim0, estop, focus: focus2 })
     };
     let spawned = std::thread::Builder::new()
         .name("machine".into())

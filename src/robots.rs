@@ -7,6 +7,8 @@ use crate::machine::{builtins, prepare};
 use crate::run::read_input;
 use back_robots::config::{load_configs, resolve_robot, Backend};
 use back_robots::words::{scene_for, Event, RobotSession};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// The session the options ask for, or the message and exit status to stop with.
@@ -94,10 +96,17 @@ pub fn run(opts: &Options) -> i32 {
     for vm in &mut s.machines {
         vm.set_output(Box::new(std::io::stdout()));
     }
-    let flag = s.machines[s.focus].interrupt_handle();
-    let _ = ctrlc::set_handler(move || flag.store(true, std::sync::atomic::Ordering::Relaxed));
+    // Ctrl-C is the e-stop (§5.2): every robot holds, every machine pauses, and the run ends.
+    let flag = s.interrupt_handle();
+    let pressed = Arc::new(AtomicBool::new(false));
+    let seen = pressed.clone();
+    let _ = ctrlc::set_handler(move || {
+        flag.store(true, Ordering::SeqCst);
+        seen.store(true, Ordering::SeqCst);
+    });
+    let stopped = |code: Option<i32>| if pressed.load(Ordering::SeqCst) { Some(130) } else { code };
     // Preludes and start programs first.
-    if let Some(code) = settle(&mut s, opts.fast) {
+    if let Some(code) = stopped(settle(&mut s, opts.fast)) {
         return code;
     }
     for input in &opts.inputs {
@@ -113,7 +122,7 @@ pub fn run(opts: &Options) -> i32 {
             eprint!("{}", e.render());
             return 1;
         }
-        if let Some(code) = settle(&mut s, opts.fast) {
+        if let Some(code) = stopped(settle(&mut s, opts.fast)) {
             return code;
         }
     }

@@ -178,3 +178,10 @@ fn pidrone_reset_transform_rezeroes_odom_and_the_sensors_stay_in_the_world() {
     s.machines[0].clear_stacks();
     assert!(run(&mut s, 0, "piDroneToggleTransform 0.1 setGridSize yUp waitUntilAtCurrentPosition", 10.0).is_empty());
 }
+
+#[test]
+fn a_named_pose_the_config_lacks_is_an_error() {
+    // §10 test 17 (the drone part).
+    let mut s = session("pidrone", None);
+    assert_eq!(run(&mut s, 0, "assumeCrane1", 1.0), ["`assumeCrane1`: config `pidrone` has no `crane1` pose"]);
+}

@@ -217,3 +217,17 @@ fn move_base_is_refused_outside_the_fence_and_without_finite_numbers() {
     let p = pose(&st[0]);
     assert!(p[0].abs() < 1e-9 && p[1].abs() < 1e-9, "{p:?}");
 }
+
+#[test]
+fn waiting_for_another_machine_to_be_idle_returns_when_its_program_ends() {
+    // §10 test 50.
+    let mut s = pr2();
+    let t0 = s.time();
+    let st = query(
+        &mut s,
+        BASE,
+        "\"2.0 waitForSeconds\" \"pr2_head\" sendProgram \"pr2_head\" waitUntilMachineIdle simTime",
+    );
+    let t = num(st.last().unwrap()) - t0;
+    assert!((t - 2.0).abs() <= 0.02, "{t}");
+}

@@ -27,6 +27,42 @@ impl CameraModel {
     }
 }
 
+impl CameraModel {
+    /// The pixel (u, v) that a point in the camera frame projects to, the inverse of `ray`;
+    /// `None` behind the camera. With κ ≠ 0 the cubic is inverted by Newton steps.
+    pub fn pixel(&self, p: [f64; 3]) -> Option<[f64; 2]> {
+        if p[2] <= 0.0 {
+            return None;
+        }
+        let (x, y) = (p[0] / p[2], p[1] / p[2]);
+        let det = self.r[0][0] * self.r[1][1] - self.r[0][1] * self.r[1][0];
+        if det == 0.0 {
+            return None;
+        }
+        let mx = (self.r[1][1] * x - self.r[0][1] * y) / det;
+        let my = (-self.r[1][0] * x + self.r[0][0] * y) / det;
+        let a = distort(mx / self.mu[0], self.kappa[0]);
+        let b = distort(my / self.mu[1], self.kappa[1]);
+        Some([a + (self.center[0] - self.crop[0]), b + (self.center[1] - self.crop[1])])
+    }
+}
+
+/// The inverse of `undistort`: the a with a (1 + κ a²) = target.
+fn distort(target: f64, kappa: f64) -> f64 {
+    let mut a = target;
+    if kappa != 0.0 {
+        for _ in 0..20 {
+            let f = a * (1.0 + kappa * a * a) - target;
+            let df = 1.0 + 3.0 * kappa * a * a;
+            if df == 0.0 {
+                break;
+            }
+            a -= f / df;
+        }
+    }
+    a
+}
+
 /// Per-axis cubic undistortion, skipped when κ = 0.
 fn undistort(a: f64, kappa: f64) -> f64 {
     if kappa == 0.0 {
@@ -90,4 +126,31 @@ pub trait Camera: Send + Sync {
     fn take_frames(&self) -> Result<Vec<Arc<Frame>>, RobotError>;
     /// The newest frame, if any.
     fn latest(&self) -> Result<Option<Stamped<Arc<Frame>>>, RobotError>;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pixel_inverts_ray() {
+        let mut m = CameraModel {
+            width: 640,
+            height: 400,
+            mu: [0.0024, 0.00245],
+            kappa: [0.0, 0.0],
+            center: [640.0, 400.0],
+            crop: [320.0, 200.0],
+            r: [[0.0, 1.0], [-1.0, 0.0]],
+        };
+        for kappa in [0.0, 1e-6] {
+            m.kappa = [kappa, kappa];
+            for (u, v) in [(0.0, 0.0), (320.0, 200.0), (639.0, 17.5)] {
+                let r = m.ray(u, v);
+                let p = m.pixel([r[0] * 0.3, r[1] * 0.3, 0.3]).unwrap();
+                assert!((p[0] - u).abs() < 1e-9 && (p[1] - v).abs() < 1e-9, "{kappa} {u} {v} {p:?}");
+            }
+        }
+        assert_eq!(m.pixel([0.0, 0.0, -1.0]), None);
+    }
 }

@@ -487,7 +487,11 @@ impl SimWorld {
             _ => None,
         };
         if let Some(cam) = cam {
-            cam.next_due = now + 1.0 / cam.rate_hz.max(1e-3) - 1e-9;
+            // On the rate's own schedule (30 Hz on 100 Hz ticks is 30 frames a second, not 25);
+            // after a gap (a new subscriber) the schedule starts again from now.
+            let period = 1.0 / cam.rate_hz.max(1e-3);
+            let next = cam.next_due + period;
+            cam.next_due = if next > now { next } else { now + period };
             cam.pending.push(frame.clone());
             // Keep a bounded backlog: a subscriber that stops reading must not fill memory.
             if cam.pending.len() > 300 {

@@ -9,7 +9,7 @@ use crate::sim::{Scene, SimClock, SimWorld};
 use back_lang::{Builtins, CompileError, Error, PostOffice, Tick, Vm};
 use std::cell::RefCell;
 use std::rc::Rc;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
 impl back_lang::Clock for SimClock {
@@ -57,6 +57,8 @@ pub struct RobotSession {
     pub focus: usize,
     /// Results of the last round, per machine.
     last: Vec<Option<Tick>>,
+    /// The host's interrupt flag (Ctrl-C, or any thread): the next round engages the e-stop.
+    interrupt: Arc<AtomicBool>,
 }
 
 /// The prelude of a robot kind (robots.md §1), run on each of its machines at start.
@@ -109,6 +111,7 @@ impl RobotSession {
             clock,
             focus: 0,
             last: (0..n).map(|_| None).collect(),
+            interrupt: Arc::new(AtomicBool::new(false)),
         };
         // Preludes, then each config's `start` program; nothing else moves at start-up.
         for (i, cfg) in configs.iter().enumerate() {
@@ -139,9 +142,19 @@ impl RobotSession {
         self.machines.iter().any(|m| (!m.is_idle() && !m.is_paused()) || m.has_mail())
     }
 
+    /// The host's interrupt flag: setting it, from any thread, has the effect of `estop` at the
+    /// start of the next round (§5.2, §10 test 34).
+    pub fn interrupt_handle(&self) -> Arc<AtomicBool> {
+        self.interrupt.clone()
+    }
+
     /// One scheduler round: each machine gets its mail and one tick, in config-load order.
     pub fn round(&mut self) -> Vec<Event> {
         let mut events = vec![];
+        if self.interrupt.swap(false, Ordering::SeqCst) {
+            self.estop();
+            events.push(Event::EStop);
+        }
         for i in 0..self.machines.len() {
             let vm = &mut self.machines[i];
             for e in vm.deliver_mail() {

@@ -63,3 +63,23 @@ pub fn pose(v: &Value) -> [f64; 7] {
 pub fn top_pose(s: &RobotSession, i: usize) -> [f64; 7] {
     pose(stack(s, i).last().expect("something on the stack"))
 }
+
+/// A stepped session from config texts (file name, TOML) written to a scratch folder and read
+/// back from disk, as `--config FILE` does.
+pub fn session_from_configs(files: &[(&str, &str)], scene: Option<&str>) -> RobotSession {
+    let dir = std::env::temp_dir().join(format!("back-robots-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut sources = vec![];
+    for (name, text) in files {
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        sources.push((path.display().to_string(), std::fs::read_to_string(&path).unwrap()));
+    }
+    let configs = back_robots::config::load_configs(&sources, None, scene.map(str::to_string))
+        .unwrap_or_else(|e| panic!("{}", e.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("\n")));
+    let scene = back_robots::words::scene_for(&configs, scene).unwrap();
+    let mut s = RobotSession::new(robot_builtins().unwrap(), &configs, scene, &|_| Ok(())).unwrap();
+    trace(&s);
+    s.run_stepped(1.0);
+    s
+}
