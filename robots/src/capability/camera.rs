@@ -147,7 +147,7 @@ mod tests {
             m.kappa = [kappa, kappa];
             for (u, v) in [(0.0, 0.0), (320.0, 200.0), (639.0, 17.5)] {
                 let r = m.ray(u, v);
-                let p = m.pixel([r[0] * 0.3, r[1] * 0.3, 0.3]).unwrap();
+                let p = m.pixel([r[0] * 0.3, r[1] * 0.3, 0.3]).expect("in front of the camera");
                 assert!((p[0] - u).abs() < 1e-9 && (p[1] - v).abs() < 1e-9, "{kappa} {u} {v} {p:?}");
             }
         }
