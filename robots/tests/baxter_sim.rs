@@ -53,6 +53,13 @@ fn unreachable_outside_the_fence_and_bad_numbers_are_refused_with_the_target_unc
     let mut s = session("baxter_left", None);
     let e = run(&mut s, 0, "setControlModeAngles 2.0 0 0 0 0 0 0 moveJointsToAngles", 1.0);
     assert_eq!(e, ["`moveJointsToAngles`: joint left_s0 = 2.000 is outside [-1.702, 1.702]"]);
+    // Joint targets inside their limits whose end effector would be under the table.
+    let mut s = session("baxter_left", None);
+    let e = run(&mut s, 0, "setControlModeAngles 0 0 0 0.7508 0 0.2069 0 moveJointsToAngles", 1.0);
+    assert_eq!(
+        e,
+        ["`moveJointsToAngles`: target (0.664, 0.859, -0.143) is outside the fence of config `baxter_left` (z ≥ -0.112); target unchanged"]
+    );
     let mut s = session("baxter_left", None);
     assert_eq!(run(&mut s, 0, "takeoff", 1.0), ["`takeoff`: config `baxter_left` has no flight capability"]);
     let mut s = session("baxter_left", None);

@@ -14,4 +14,6 @@ pub trait Arm: Send + Sync {
     fn set_control_mode(&self, mode: ControlMode) -> Result<(), RobotError>;
     /// A joint solution within the limits for `pose` (seeded as §5.1 says), or `None`.
     fn solve_ik(&self, pose: &Pose) -> Result<Option<Vec<f64>>, RobotError>;
+    /// The end-effector pose (config frame) at `joints`: forward kinematics.
+    fn forward(&self, joints: &[f64]) -> Result<Pose, RobotError>;
 }

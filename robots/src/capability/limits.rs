@@ -232,14 +232,22 @@ impl EndEffector for LimitedEndEffector {
 pub struct LimitedArm {
     inner: Arc<dyn Arm>,
     limits: Vec<(f64, f64)>,
+    /// A joint target whose end effector would lie outside the fence is refused too.
+    fence: Fence,
     estop: Arc<EStop>,
     config: String,
 }
 
 impl LimitedArm {
     /// `limits`: the hardware limits tightened by the config's `[joints]`.
-    pub fn new(inner: Arc<dyn Arm>, limits: Vec<(f64, f64)>, estop: Arc<EStop>, config: &str) -> LimitedArm {
-        LimitedArm { inner, limits, estop, config: config.to_string() }
+    pub fn new(
+        inner: Arc<dyn Arm>,
+        limits: Vec<(f64, f64)>,
+        fence: Fence,
+        estop: Arc<EStop>,
+        config: &str,
+    ) -> LimitedArm {
+        LimitedArm { inner, limits, fence, estop, config: config.to_string() }
     }
 }
 
@@ -278,6 +286,8 @@ impl Arm for LimitedArm {
                 return Err(RobotError::JointLimit { joint: name.clone(), value: *q, lo: *lo, hi: *hi });
             }
         }
+        let t = self.inner.forward(joints)?.translation.vector;
+        self.fence.check(&self.config, [t.x, t.y, t.z])?;
         self.inner.set_joint_target(joints)
     }
     fn control_mode(&self) -> Result<ControlMode, RobotError> {
@@ -285,6 +295,9 @@ impl Arm for LimitedArm {
     }
     fn set_control_mode(&self, mode: ControlMode) -> Result<(), RobotError> {
         self.inner.set_control_mode(mode)
+    }
+    fn forward(&self, joints: &[f64]) -> Result<Pose, RobotError> {
+        self.inner.forward(joints)
     }
     fn solve_ik(&self, pose: &Pose) -> Result<Option<Vec<f64>>, RobotError> {
         let s = self.inner.solve_ik(pose)?;

@@ -309,7 +309,7 @@ fn handles(
     let has = |k| cfg.has(k);
     let arm: Option<Arc<dyn crate::capability::Arm>> = has(Capability::Arm).then(|| {
         let limits = crate::capability::Arm::joint_limits(&part);
-        Arc::new(LimitedArm::new(Arc::new(part.clone()), limits, estop.clone(), &name))
+        Arc::new(LimitedArm::new(Arc::new(part.clone()), limits, cfg.fence(), estop.clone(), &name))
             as Arc<dyn crate::capability::Arm>
     });
     let flight: Option<Arc<dyn crate::capability::Flight>> = has(Capability::Flight).then(|| {

@@ -113,7 +113,8 @@ impl EndEffector for SimPart {
             match w.parts.get_mut(i).map(|p| &mut p.model) {
                 Some(PartModel::Arm(a)) => {
                     if a.mode == ControlMode::Joints {
-                        // A Cartesian target leaves Joints mode (its joint target is solved).
+                        // In Joints mode a Cartesian target becomes the joint target that solves it,
+                        // reached in joint space.
                         if let Some(q) = a.solve_ik(&pose) {
                             a.joint_target = q;
                         }
@@ -232,6 +233,10 @@ impl Arm for SimPart {
             a.joint_target = a.joints.clone();
             a.ee.set_target(a.ee.truth, now);
         })
+    }
+    fn forward(&self, joints: &[f64]) -> Result<Pose, RobotError> {
+        let chain = self.arm(|a, _| a.chain.clone())?;
+        chain.forward(joints).map_err(|e| RobotError::Config(e.to_string()))
     }
     fn solve_ik(&self, pose: &Pose) -> Result<Option<Vec<f64>>, RobotError> {
         // Solving can take a few milliseconds: do it on a copy, outside the world's lock.

@@ -225,9 +225,12 @@ impl ArmSim {
                     return;
                 }
                 let goal = self.joint_target.clone();
+                let before = self.joints.clone();
                 self.step_joints_toward(&goal, dt);
-                if let Ok(p) = self.chain.forward(&self.joints) {
-                    self.ee.truth = p;
+                match self.chain.forward(&self.joints) {
+                    // The path between two joint targets inside the fence can leave it: stop there.
+                    Ok(p) if self.fence.contains(p.translation.vector.into()) => self.ee.truth = p,
+                    _ => self.joints = before,
                 }
                 if let Ok(p) = self.chain.forward(&self.joint_target) {
                     self.ee.target = p;
