@@ -389,7 +389,7 @@ pub fn main(opts: &Options) -> i32 {
         let Some(o) = robot_opts else {
             return new_machine(builtins2, no_stdlib).map(|vm| Host::One(Box::new(vm))).map_err(|e| e.render());
         };
-        let mut s = crate::robots::session(&o).map_err(|(m, _)| format!("back: {m}\n"))?;
+        let mut s = crate::robots::session(&o).map_err(|(m, _)| crate::robots::marked("back", &m))?;
         for vm in &mut s.machines {
             let tag = Some((vm.name().to_string(), focus2.clone()));
             vm.set_output(Box::new(PrinterSink { buf: vec![], printer: printer.clone(), tag }));

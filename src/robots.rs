@@ -40,6 +40,11 @@ pub fn session(opts: &Options) -> Result<RobotSession, (String, i32)> {
     Ok(s)
 }
 
+/// A start-up failure as printed: one `WHO: ` line per error (configs report all of theirs).
+pub fn marked(who: &str, message: &str) -> String {
+    message.lines().map(|l| format!("{who}: {l}\n")).collect()
+}
+
 /// What a round reported, as shown to the user: lines of machines other than the focused one
 /// carry their name.
 pub fn event_text(e: &Event, focus: &str) -> String {
@@ -89,7 +94,7 @@ pub fn run(opts: &Options) -> i32 {
     let mut s = match session(opts) {
         Ok(s) => s,
         Err((m, code)) => {
-            eprintln!("back: {m}");
+            eprint!("{}", marked("back", &m));
             return code;
         }
     };

@@ -136,7 +136,7 @@ pub fn main(args: &[String]) -> i32 {
                     run_test_file(&file, &mut bed, t.timeout, t.filter.as_deref(), &mut report);
                 }
                 Err((m, _)) => {
-                    eprintln!("back test: {m}");
+                    eprint!("{}", crate::robots::marked("back test", &m));
                     return 2;
                 }
             }

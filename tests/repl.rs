@@ -44,16 +44,23 @@ struct Repl {
     s: PtySession,
     /// Everything read so far, for failure messages.
     seen: String,
+    /// The prompt `prompt()` waits for.
+    prompt: String,
 }
 
 impl Repl {
     /// Starts `back` in a terminal and waits for its first prompt.
     fn start(home: &Path) -> Repl {
+        Repl::start_with(home, &[], PROMPT)
+    }
+
+    /// Starts `back ARGS…` in a terminal and waits for `prompt`.
+    fn start_with(home: &Path, args: &[&str], prompt: &str) -> Repl {
         let mut cmd = Command::new(env!("CARGO_BIN_EXE_back"));
-        cmd.env("HOME", home).env("TERM", "xterm").env_remove("BACK_PATH").current_dir(home);
+        cmd.args(args).env("HOME", home).env("TERM", "xterm").env_remove("BACK_PATH").current_dir(home);
         let opts = Options::new().timeout_ms(Some(TIMEOUT_MS)).strip_ansi_escape_codes(true);
         let s = spawn_with_options(cmd, opts).expect("spawn back in a pty");
-        let mut r = Repl { s, seen: String::new() };
+        let mut r = Repl { s, seen: String::new(), prompt: prompt.to_string() };
         r.prompt();
         r
     }
@@ -92,7 +99,8 @@ impl Repl {
     }
 
     fn prompt(&mut self) -> String {
-        self.expect(PROMPT)
+        let p = self.prompt.clone();
+        self.expect(&p)
     }
 
     /// Types raw keys (no Enter).
@@ -511,5 +519,30 @@ fn library_words_are_there_with_help_and_completion() {
     r.expect_line_start(" --> <repl");
     r.stack("5");
     r.prompt();
+    r.ctrl_d_exits_0();
+}
+
+#[test]
+fn robot_machines_name_the_prompt_switch_with_machine_and_ctrl_c_is_the_estop() {
+    // robots.md §2.1 and §5.2 on a simulated Baxter: two machines, one focused.
+    let home = Home::new("robots");
+    let mut r = Repl::start_with(&home.0, &["--robot", "baxter", "--fast"], "baxter_left> ");
+    r.run("machineName", "\"baxter_left\"");
+    r.line(":machine baxter_right");
+    r.expect("talking to baxter_right");
+    r.prompt = "baxter_right> ".into();
+    r.prompt();
+    r.run("machineName", "\"baxter_right\"");
+    // A wait that would take a minute: Ctrl-C holds every robot and pauses every machine.
+    r.line("1 simBlock 0.1 setGridSize xUp waitUntilAtCurrentPosition");
+    std::thread::sleep(Duration::from_millis(300));
+    r.ctrl_c();
+    r.expect("E-STOP");
+    r.line("xUp");
+    r.expect("e-stop is engaged; run `estopReset` first");
+    r.prompt();
+    r.line("clearStacks");
+    r.prompt();
+    r.run("estopReset 0 simBlock 1", "1");
     r.ctrl_d_exits_0();
 }
