@@ -199,16 +199,16 @@ fn an_unknown_kind() {
     let e = one_error("configs/x.toml", &MINIMAL.replace("\"baxter\"", "\"baxtor\""));
     assert_eq!(
         e.message,
-        "configs/x.toml:2: `kind = \"baxtor\"` is not a robot kind (expected one of: baxter, aibo, pidrone, ardrone, pr2)"
+        "configs/x.toml:2: unknown robot kind `baxtor` (expected one of: baxter, aibo, pidrone, ardrone, pr2)"
     );
     let e = one_error("configs/x.toml", &MINIMAL.replace("\"sim\"", "\"gazebo\""));
-    assert_eq!(e.message, "configs/x.toml:3: `backend = \"gazebo\"` is not a backend (expected one of: sim, ros2)");
+    assert_eq!(e.message, "configs/x.toml:3: unknown backend `gazebo` (expected one of: sim, ros2)");
     let e = one_error("configs/x.toml", &MINIMAL.replace("\"left\"", "\"middle\""));
-    assert_eq!(e.message, "configs/x.toml:4: `side = \"middle\"` is not a side (expected one of: left, right)");
+    assert_eq!(e.message, "configs/x.toml:4: unknown side `middle` (expected one of: left, right)");
     let e = one_error("configs/x.toml", "name = \"p\"\nkind = \"pr2\"\nbackend = \"sim\"\npart = \"tail\"\n");
     assert_eq!(
         e.message,
-        "configs/x.toml:4: `part = \"tail\"` is not a PR2 part (expected one of: base, head, left_arm, right_arm, torso)"
+        "configs/x.toml:4: unknown PR2 part `tail` (expected one of: base, head, left_arm, right_arm, torso)"
     );
 }
 

@@ -782,7 +782,7 @@ fn load_one(
     let kind = Kind::parse(&user.kind);
     if kind.is_none() {
         let names: Vec<&str> = Kind::ALL.iter().map(|k| k.name()).collect();
-        let msg = format!("`kind = \"{}\"` is not a robot kind (expected one of: {})", user.kind, names.join(", "));
+        let msg = format!("unknown robot kind `{}` (expected one of: {})", user.kind, names.join(", "));
         errs.push(src.error(&["kind"], msg));
     }
     let backend = Backend::parse(&user.backend);
@@ -790,14 +790,14 @@ fn load_one(
         let names: Vec<&str> = Backend::ALL.iter().map(|b| b.name()).collect();
         errs.push(src.error(
             &["backend"],
-            format!("`backend = \"{}\"` is not a backend (expected one of: {})", user.backend, names.join(", ")),
+            format!("unknown backend `{}` (expected one of: {})", user.backend, names.join(", ")),
         ));
     }
     let side = match user.side.as_deref() {
         Some("left") => Some(Side::Left),
         Some("right") => Some(Side::Right),
         Some(s) => {
-            errs.push(src.error(&["side"], format!("`side = \"{s}\"` is not a side (expected one of: left, right)")));
+            errs.push(src.error(&["side"], format!("unknown side `{s}` (expected one of: left, right)")));
             None
         }
         None => None,
@@ -807,10 +807,9 @@ fn load_one(
             let parsed = Pr2Part::parse(p);
             if parsed.is_none() {
                 let names: Vec<&str> = Pr2Part::ALL.iter().map(|p| p.name()).collect();
-                errs.push(src.error(
-                    &["part"],
-                    format!("`part = \"{p}\"` is not a PR2 part (expected one of: {})", names.join(", ")),
-                ));
+                errs.push(
+                    src.error(&["part"], format!("unknown PR2 part `{p}` (expected one of: {})", names.join(", "))),
+                );
             }
             parsed
         }
