@@ -204,3 +204,16 @@ fn dog_stop_holds_the_joints_where_they_are() {
     assert!(run(&mut s, 0, "dogIntendedPose", 0.0).is_empty());
     assert_eq!(aibo_pose(stack(&s, 0).last().unwrap()), held);
 }
+
+#[test]
+fn the_stand_posture_asked_for_is_what_gait_words_check() {
+    // §6.9: "intended within 5° of the stand table", not where the legs are yet.
+    let mut s = session("aibo", None);
+    assert!(run(&mut s, 0, "dogMotorsOn dogSitDown dogComeToStop", 20.0).is_empty());
+    let e = run(&mut s, 0, "dogStandUp 0.5 dogWalkMeters", 0.0);
+    assert!(e.is_empty(), "walking may start the tick the stand is asked for: {e:?}");
+    assert!(run(&mut s, 0, "dogStopWalkTurn dogStandUp dogComeToStop", 20.0).is_empty());
+    // Asked to sit, the legs still stand: a walk is refused.
+    let e = expect_error(&mut s, "dogSitDown 0.5 dogWalkMeters", "dogWalkMeters", &["0.5"]);
+    assert!(e.contains("stand"), "{e}");
+}

@@ -24,6 +24,8 @@ pub trait Gait: Send + Sync {
     fn send_joints(&self, pose: &AiboPose) -> Result<(), RobotError>;
     /// Measured joints and the time of the sample.
     fn joint_state(&self) -> Result<(f64, AiboPose), RobotError>;
+    /// The pose last commanded, which the joints track.
+    fn commanded(&self) -> Result<AiboPose, RobotError>;
     fn motors(&self) -> Result<bool, RobotError>;
     fn set_motors(&self, on: bool) -> Result<(), RobotError>;
     /// Walk at `direction` (+1 forward, −1 back) for `seconds`.

@@ -506,7 +506,9 @@ impl LimitedGait {
         self.estop.check()?;
         in_range("seconds", seconds, 0.0, 3600.0, false)?;
         self.motors_on()?;
-        let (_, joints) = self.inner.joint_state()?;
+        // §6.9: the posture asked for counts (`dogStandUp dogWalkMeters` need not wait for the
+        // legs), which is the pose last sent: posture words send the intended pose at once.
+        let joints = self.inner.commanded()?;
         let off = joints.iter().zip(self.stand.iter()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         if off > 5.0 {
             return Err(RobotError::BadState {
@@ -532,6 +534,9 @@ impl Gait for LimitedGait {
     }
     fn joint_state(&self) -> Result<(f64, AiboPose), RobotError> {
         self.inner.joint_state()
+    }
+    fn commanded(&self) -> Result<AiboPose, RobotError> {
+        self.inner.commanded()
     }
     fn motors(&self) -> Result<bool, RobotError> {
         self.inner.motors()

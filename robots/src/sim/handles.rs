@@ -471,6 +471,9 @@ impl Gait for SimPart {
     fn joint_state(&self) -> Result<(f64, AiboPose), RobotError> {
         self.aibo(|a, _| (a.stamp, a.joints))
     }
+    fn commanded(&self) -> Result<AiboPose, RobotError> {
+        self.aibo(|a, _| a.sent)
+    }
     fn motors(&self) -> Result<bool, RobotError> {
         self.aibo(|a, _| a.motors)
     }
