@@ -1,1 +1,15 @@
-//! Light-field vision and its Back words (filled in by the vision issue).
+//! Light-field vision (vision.md): the camera model, colour, streams of pose-annotated frames,
+//! the map grid and synthetic photographs. Only a `words` module will know the VM.
+
+pub mod camera;
+pub mod color;
+pub mod error;
+pub mod grid;
+pub mod render;
+pub mod stream;
+
+pub use camera::{CameraModel, FocalSurface, Iso3, RayGeometry};
+pub use error::{Result, VisionError};
+pub use grid::{CellStats, GridSpec, SumsMap};
+pub use render::{render, render_into, NoProgress, Progress, RenderReport, RenderSettings};
+pub use stream::{Frame, Mask, Stream};

@@ -1,0 +1,38 @@
+//! `VisionError`: the one error type of the crate (vision.md §2); every fallible function
+//! returns it, and the words turn it into "`word`: message".
+
+use thiserror::Error;
+
+#[derive(Clone, Debug, Error, PartialEq)]
+#[non_exhaustive]
+pub enum VisionError {
+    /// A value outside what the operation accepts (non-finite, out of range, inconsistent).
+    #[error("{0}")]
+    InvalidArgument(String),
+    /// A camera that fails §3.1's validation.
+    #[error("camera `{camera}` is not usable: {reason}")]
+    BadCamera { camera: String, reason: String },
+    /// A grid past §6.1's limits, refused before anything is allocated.
+    #[error("the grid of {cells} cells needs {bytes} bytes, more than the limit of {limit} bytes")]
+    GridTooLarge { cells: u64, bytes: u64, limit: u64 },
+    /// Any other allocation past the memory limit.
+    #[error("the operation needs {bytes} bytes, more than the memory limit of {limit} bytes")]
+    MemoryLimit { bytes: u64, limit: u64 },
+    /// An operation that needs frames was given none.
+    #[error("the stream has no frames")]
+    EmptyStream,
+    /// A frame names a camera the stream does not define.
+    #[error("frame {index} names camera `{camera}`, which the stream does not define")]
+    UnknownCamera { index: usize, camera: String },
+}
+
+pub type Result<T> = std::result::Result<T, VisionError>;
+
+/// `InvalidArgument` unless `v` is finite.
+pub(crate) fn finite(what: &str, v: f64) -> Result<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(VisionError::InvalidArgument(format!("{what} must be a finite number, not {v}")))
+    }
+}

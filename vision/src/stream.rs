@@ -1,0 +1,136 @@
+//! Streams of pose-annotated frames (vision.md §5.1): frames in time order, the camera models
+//! they name, and per-camera usability masks kept as per-row column intervals.
+
+use crate::camera::{CameraModel, Iso3};
+use crate::color::rgb_to_ycc;
+use crate::error::{Result, VisionError};
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+pub type CameraId = String;
+
+/// One image with its camera pose: T_BC (and T_BE when known), pixels as interleaved
+/// (Y, Cb, Cr) bytes, row-major.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame {
+    pub camera: CameraId,
+    pub t: f64,
+    pub pose: Iso3,
+    pub ee_pose: Option<Iso3>,
+    pub ycc: Arc<[u8]>,
+}
+
+impl Frame {
+    /// A frame from 8-bit RGB pixels (converted once, §4).
+    pub fn from_rgb(camera: &str, t: f64, pose: Iso3, ee_pose: Option<Iso3>, rgb: &[u8]) -> Frame {
+        let ycc: Vec<u8> = rgb.chunks_exact(3).flat_map(|p| rgb_to_ycc([p[0], p[1], p[2]])).collect();
+        Frame { camera: camera.into(), t, pose, ee_pose, ycc: ycc.into() }
+    }
+
+    /// A frame whose camera pose follows from the end-effector pose: T_BC = T_BE ∘ T_EC.
+    pub fn from_ee_pose(camera: &CameraModel, t: f64, ee_pose: Iso3, rgb: &[u8]) -> Frame {
+        Frame::from_rgb(&camera.id, t, ee_pose * camera.hand_offset, Some(ee_pose), rgb)
+    }
+}
+
+/// Which pixels of a camera are usable: per row, sorted half-open column intervals.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mask {
+    pub width: u32,
+    pub rows: Vec<Vec<(u32, u32)>>,
+}
+
+impl Mask {
+    /// From an 8-bit grey image of the camera's size: nonzero marks a usable pixel.
+    pub fn from_grey(width: u32, height: u32, grey: &[u8]) -> Result<Mask> {
+        if grey.len() != width as usize * height as usize {
+            return Err(VisionError::InvalidArgument(format!(
+                "a mask of {} bytes does not fit a {width} × {height} camera",
+                grey.len()
+            )));
+        }
+        let rows = grey
+            .chunks_exact(width.max(1) as usize)
+            .map(|row| {
+                let mut runs = vec![];
+                let mut start = None;
+                for (u, &g) in row.iter().enumerate() {
+                    match (g != 0, start) {
+                        (true, None) => start = Some(u as u32),
+                        (false, Some(s)) => {
+                            runs.push((s, u as u32));
+                            start = None;
+                        }
+                        _ => {}
+                    }
+                }
+                if let Some(s) = start {
+                    runs.push((s, width));
+                }
+                runs
+            })
+            .collect();
+        Ok(Mask { width, rows })
+    }
+
+    /// The usable columns of row `v` inside [lo, hi) (the aperture window).
+    pub fn runs_within(&self, v: u32, lo: u32, hi: u32) -> Vec<(u32, u32)> {
+        self.rows
+            .get(v as usize)
+            .map(|runs| runs.iter().map(|&(a, b)| (a.max(lo), b.min(hi))).filter(|(a, b)| a < b).collect())
+            .unwrap_or_default()
+    }
+}
+
+/// Frames in time order, the cameras they name, and the cameras' masks.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Stream {
+    pub name: Option<String>,
+    pub frames: Vec<Frame>,
+    pub cameras: BTreeMap<CameraId, CameraModel>,
+    pub masks: BTreeMap<CameraId, Mask>,
+}
+
+impl Stream {
+    pub fn new() -> Stream {
+        Stream::default()
+    }
+
+    /// Defines (or replaces) a camera after validating it.
+    pub fn add_camera(&mut self, camera: CameraModel) -> Result<()> {
+        camera.validate()?;
+        self.cameras.insert(camera.id.clone(), camera);
+        Ok(())
+    }
+
+    /// Adds a frame in time order (after any frames with the same time). Its camera must be
+    /// defined and its pixels must fit that camera.
+    pub fn push(&mut self, frame: Frame) -> Result<()> {
+        let index = self.frames.len();
+        let Some(cam) = self.cameras.get(&frame.camera) else {
+            return Err(VisionError::UnknownCamera { index, camera: frame.camera.clone() });
+        };
+        let expected = cam.width as usize * cam.height as usize * 3;
+        if frame.ycc.len() != expected {
+            return Err(VisionError::InvalidArgument(format!(
+                "frame {index} has {} bytes of pixels; camera `{}` needs {expected}",
+                frame.ycc.len(),
+                cam.id
+            )));
+        }
+        if !frame.t.is_finite() {
+            return Err(VisionError::InvalidArgument(format!("frame {index} has a non-finite time")));
+        }
+        let at = self.frames.partition_point(|f| f.t <= frame.t);
+        self.frames.insert(at, frame);
+        Ok(())
+    }
+
+    pub fn len(&self) -> usize {
+        self.frames.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.frames.is_empty()
+    }
+}
