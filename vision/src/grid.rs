@@ -160,6 +160,26 @@ impl SumsMap {
     }
 }
 
+/// Finished per-cell statistics on a grid (predicted, marginal and model maps), with an optional
+/// height layer.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StatsMap {
+    pub grid: GridSpec,
+    pub cells: Vec<CellStats>,
+    pub height: Option<Vec<f32>>,
+}
+
+impl StatsMap {
+    /// The statistics of every cell of a sums map.
+    pub fn from_sums(map: &SumsMap, sigma2_min: f64) -> StatsMap {
+        StatsMap {
+            grid: map.grid.clone(),
+            cells: map.sums.iter().map(|s| CellStats::from_sums(s, sigma2_min)).collect(),
+            height: map.height.clone(),
+        }
+    }
+}
+
 /// A cell's Gaussian per channel (§6.3); `var` is floored at σ²_min.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CellStats {
@@ -194,6 +214,9 @@ impl CellStats {
     pub fn is_empty(&self) -> bool {
         self.n == 0
     }
+
+    /// An empty cell.
+    pub const EMPTY: CellStats = CellStats { n: 0, mean: [f64::NAN; 3], var: [f64::NAN; 3], raw_var: [f64::NAN; 3] };
 }
 
 #[cfg(test)]

@@ -7,9 +7,11 @@ pub mod error;
 pub mod grid;
 pub mod render;
 pub mod stream;
+pub mod sweep;
 
 pub use camera::{CameraModel, FocalSurface, Iso3, RayGeometry};
 pub use error::{Result, VisionError};
-pub use grid::{CellStats, GridSpec, SumsMap};
+pub use grid::{CellStats, GridSpec, StatsMap, SumsMap};
 pub use render::{render, render_into, NoProgress, Progress, RenderReport, RenderSettings};
 pub use stream::{Frame, Mask, Stream};
+pub use sweep::{planes, sweep, DepthRegisters, DepthRule, DepthSettings, MarginalWeight, SweepResult};
