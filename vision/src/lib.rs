@@ -6,6 +6,7 @@ pub mod color;
 pub mod error;
 pub mod grid;
 pub mod render;
+pub mod scene;
 pub mod stream;
 pub mod sweep;
 
@@ -13,5 +14,6 @@ pub use camera::{CameraModel, FocalSurface, Iso3, RayGeometry};
 pub use error::{Result, VisionError};
 pub use grid::{CellStats, GridSpec, StatsMap, SumsMap};
 pub use render::{render, render_into, NoProgress, Progress, RenderReport, RenderSettings};
-pub use stream::{Frame, Mask, Stream};
+pub use scene::{GroundTruth, Quality, ScanSpec, SceneSpec};
+pub use stream::{interpolate_pose, Frame, Mask, Stream};
 pub use sweep::{planes, sweep, DepthRegisters, DepthRule, DepthSettings, MarginalWeight, SweepResult};

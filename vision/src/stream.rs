@@ -33,6 +33,32 @@ impl Frame {
     }
 }
 
+/// The pose at time t from timestamped samples (§5.2): the samples j, j+1 around t, weights
+/// α = (t − t_j)/(t_{j+1} − t_j) on position and slerp along the shorter arc on rotation. `None`
+/// when t is outside the samples or the two are more than `max_gap` apart.
+pub fn interpolate_pose(samples: &[(f64, Iso3)], t: f64, max_gap: f64) -> Option<Iso3> {
+    let j = samples.partition_point(|(ts, _)| *ts <= t);
+    if j == 0 {
+        return None;
+    }
+    let (t0, p0) = samples[j - 1];
+    if t0 == t {
+        return Some(p0);
+    }
+    let (t1, p1) = *samples.get(j)?;
+    if t1 - t0 > max_gap {
+        return None;
+    }
+    let a = (t - t0) / (t1 - t0);
+    let pos = p0.translation.vector * (1.0 - a) + p1.translation.vector * a;
+    let (q0, mut q1) = (p0.rotation, p1.rotation);
+    if q0.coords.dot(&q1.coords) < 0.0 {
+        q1 = nalgebra::UnitQuaternion::new_unchecked(-q1.into_inner());
+    }
+    let rot = q0.try_slerp(&q1, a, 1e-12).unwrap_or(q0);
+    Some(Iso3::from_parts(nalgebra::Translation3::from(pos), rot))
+}
+
 /// Which pixels of a camera are usable: per row, sorted half-open column intervals.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mask {
