@@ -21,6 +21,9 @@ pub enum VisionError {
     /// An operation that needs frames was given none.
     #[error("the stream has no frames")]
     EmptyStream,
+    /// A file could not be written or read.
+    #[error("{path}: {reason}")]
+    Io { path: String, reason: String },
     /// A frame names a camera the stream does not define.
     #[error("frame {index} names camera `{camera}`, which the stream does not define")]
     UnknownCamera { index: usize, camera: String },

@@ -5,6 +5,7 @@ pub mod camera;
 pub mod color;
 pub mod error;
 pub mod grid;
+pub mod image_out;
 pub mod render;
 pub mod scene;
 pub mod stream;
