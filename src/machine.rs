@@ -1,14 +1,20 @@
-//! Builds the machine every front end uses: the installed packs, the embedded standard library
+//! Builds the machine every front end uses: the installed packs (robots, vision), the embedded standard library
 //! (loaded, and found by `import`), the working directory as the import base, and the packs'
 //! Back sources.
 
 use back_lang::{core_builtins, Builtins, Error, Registry, Vm};
 use std::sync::Arc;
 
-/// The builtin table of this binary: the core words and the robot packs.
+/// The builtin table of this binary: the core words, the robot packs and the vision pack
+/// (relative paths of the vision words resolve against the working directory).
 pub fn builtins() -> Arc<Builtins> {
     let mut r = Registry::new();
-    match back_robots::words::install_all(&mut r).and_then(|()| r.finish()) {
+    let vision = back_vision::VisionPack::new(back_vision::VisionConfig {
+        data_dir: std::env::current_dir().unwrap_or_else(|_| ".".into()),
+        ..back_vision::VisionConfig::default()
+    });
+    let installed = back_robots::words::install_all(&mut r).and_then(|()| r.install("vision", &vision));
+    match installed.and_then(|()| r.finish()) {
         Ok(b) => b,
         // The packs' names are distinct (a test of back-robots installs them all); if that ever
         // broke, the language still works and says why the robot words are missing.

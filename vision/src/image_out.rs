@@ -105,7 +105,10 @@ mod tests {
         assert!((variance_t(300.0, 10.0) - 0.3828).abs() < 1e-4);
         let g = grid(3, 1);
         let d = depth_image(&g, &[0.0, f32::NAN, 0.12], 0.0, 0.12);
-        assert_eq!([d.get_pixel(0, 0).0, d.get_pixel(1, 0).0, d.get_pixel(2, 0).0], [[68, 1, 84], [0, 0, 0], [253, 231, 37]]);
+        assert_eq!(
+            [d.get_pixel(0, 0).0, d.get_pixel(1, 0).0, d.get_pixel(2, 0).0],
+            [[68, 1, 84], [0, 0, 0], [253, 231, 37]]
+        );
         let one = depth_image(&g, &[0.05, 0.05, 0.05], 0.05, 0.05);
         assert_eq!(one.get_pixel(0, 0).0, [33, 145, 140], "a single plane is t = 0.5");
         let raw = depth_raw_image(&g, &[0.0, f32::NAN, -2.0]);

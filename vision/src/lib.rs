@@ -1,5 +1,6 @@
 //! Light-field vision (vision.md): the camera model, colour, streams of pose-annotated frames,
-//! the map grid and synthetic photographs. Only a `words` module will know the VM.
+//! the map grid, synthetic photographs, focus sweeps and depth, map images, the synthetic tabletop
+//! renderer, and the Back words. Only `words` knows the VM.
 
 pub mod camera;
 pub mod color;
@@ -10,6 +11,7 @@ pub mod render;
 pub mod scene;
 pub mod stream;
 pub mod sweep;
+pub mod words;
 
 pub use camera::{CameraModel, FocalSurface, Iso3, RayGeometry};
 pub use error::{Result, VisionError};
@@ -18,3 +20,4 @@ pub use render::{render, render_into, NoProgress, Progress, RenderReport, Render
 pub use scene::{GroundTruth, Quality, ScanSpec, SceneSpec};
 pub use stream::{interpolate_pose, Frame, Mask, Stream};
 pub use sweep::{planes, sweep, DepthRegisters, DepthRule, DepthSettings, MarginalWeight, SweepResult};
+pub use words::{VisionConfig, VisionPack};

@@ -1,0 +1,488 @@
+//! `VisionPack` (vision.md §18): the Back words of the light-field pipeline, bound to one host
+//! state behind a mutex (stream, focused camera, grid, settings, the observed map and the last
+//! sweep). This is the only module that knows the VM. Words check every argument before they
+//! change anything; a `VisionError` becomes "`word`: message".
+
+use crate::camera::{CameraModel, FocalSurface};
+use crate::error::VisionError;
+use crate::grid::{CellStats, GridSpec, StatsMap, SumsMap, DEFAULT_MEMORY_LIMIT};
+use crate::image_out::{counts_image, depth_image, depth_raw_image, mean_image, save_png, variance_image};
+use crate::render::{render, NoProgress, RenderReport, RenderSettings};
+use crate::scene::{Quality, ScanSpec, SceneSpec};
+use crate::stream::Stream;
+use crate::sweep::{planes, sweep, DepthRule, DepthSettings, MarginalWeight, SweepResult};
+use back_lang::{Ctx, Registry, RegistryError, RuntimeError, Value, WordPack};
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+
+/// Where relative paths resolve, the memory limit and the worker count.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VisionConfig {
+    pub data_dir: PathBuf,
+    pub memory_limit: u64,
+}
+
+impl Default for VisionConfig {
+    fn default() -> Self {
+        VisionConfig { data_dir: PathBuf::from("."), memory_limit: DEFAULT_MEMORY_LIMIT }
+    }
+}
+
+/// The observed map: exact sums after a render or an ML depth, statistics after a marginal.
+#[derive(Clone, Debug)]
+enum Observed {
+    Sums(SumsMap),
+    Stats(StatsMap),
+}
+
+/// Everything the words share.
+pub struct VisionState {
+    config: VisionConfig,
+    stream: Stream,
+    camera: Option<CameraModel>,
+    table_z: f64,
+    grid: GridSpec,
+    render: RenderSettings,
+    depth: DepthSettings,
+    observed: Observed,
+    report: Option<RenderReport>,
+    sweep: Option<SweepResult>,
+}
+
+impl VisionState {
+    pub fn new(config: VisionConfig) -> VisionState {
+        let grid = GridSpec::default_at(0.0);
+        VisionState {
+            config,
+            stream: Stream::new(),
+            camera: None,
+            table_z: 0.0,
+            observed: Observed::Sums(SumsMap::new(grid.clone())),
+            grid,
+            render: RenderSettings::default(),
+            depth: DepthSettings::default(),
+            report: None,
+            sweep: None,
+        }
+    }
+
+    fn clear_scene(&mut self) {
+        self.observed = Observed::Sums(SumsMap::new(self.grid.clone()));
+        self.sweep = None;
+        self.report = None;
+    }
+
+    fn stats(&self) -> Vec<CellStats> {
+        match &self.observed {
+            Observed::Sums(m) => m.sums.iter().map(|s| CellStats::from_sums(s, self.depth.sigma2_min)).collect(),
+            Observed::Stats(m) => m.cells.clone(),
+        }
+    }
+
+    fn height(&self) -> Option<&[f32]> {
+        match &self.observed {
+            Observed::Sums(m) => m.height.as_deref(),
+            Observed::Stats(m) => m.height.as_deref(),
+        }
+    }
+
+    fn path(&self, p: &str) -> PathBuf {
+        let p = PathBuf::from(p);
+        if p.is_absolute() {
+            p
+        } else {
+            self.config.data_dir.join(p)
+        }
+    }
+
+    fn workers(&self) -> u64 {
+        rayon::current_num_threads() as u64
+    }
+}
+
+type Shared = Arc<Mutex<VisionState>>;
+
+/// One row of the word table.
+struct VisionWord {
+    name: &'static str,
+    effect: &'static str,
+    doc: &'static str,
+    f: fn(&mut Ctx, &mut VisionState) -> Result<(), RuntimeError>,
+}
+
+const fn w(
+    name: &'static str,
+    effect: &'static str,
+    doc: &'static str,
+    f: fn(&mut Ctx, &mut VisionState) -> Result<(), RuntimeError>,
+) -> VisionWord {
+    VisionWord { name, effect, doc, f }
+}
+
+/// The light-field words, installed with their shared state.
+pub struct VisionPack {
+    state: Shared,
+}
+
+impl VisionPack {
+    pub fn new(config: VisionConfig) -> VisionPack {
+        VisionPack { state: Arc::new(Mutex::new(VisionState::new(config))) }
+    }
+}
+
+impl WordPack for VisionPack {
+    fn install(&self, registry: &mut Registry) -> Result<(), RegistryError> {
+        for word in WORDS {
+            let state = self.state.clone();
+            registry.word(word.name, word.effect).doc(word.doc).native(move |ctx| {
+                let mut s = state.lock().map_err(|_| ctx.error("the vision state was poisoned by an earlier panic"))?;
+                (word.f)(ctx, &mut s)
+            })?;
+        }
+        Ok(())
+    }
+}
+
+fn fail(ctx: &Ctx, e: VisionError) -> RuntimeError {
+    ctx.error(e)
+}
+
+/// A finite number argument; `InvalidArgument` otherwise.
+fn finite(ctx: &Ctx, what: &str, v: f64) -> Result<f64, RuntimeError> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(fail(ctx, VisionError::InvalidArgument(format!("{what} must be a finite number, not {v}"))))
+    }
+}
+
+/// A count argument: an Int in `lo..=hi`.
+fn count(ctx: &mut Ctx, what: &str, lo: i64, hi: i64) -> Result<i64, RuntimeError> {
+    let n = ctx.check(1, "an integer", |a| a[0].as_int())?;
+    if n < lo || n > hi {
+        return Err(fail(ctx, VisionError::InvalidArgument(format!("{what} {n} is outside {lo}..={hi}"))));
+    }
+    ctx.drop_args(1);
+    Ok(n)
+}
+
+/// Prints at most 10 warning lines, then "… and N more".
+fn warn(ctx: &mut Ctx, warnings: &[String]) {
+    for w in warnings.iter().take(10) {
+        ctx.print_line(&format!("warning: {w}"));
+    }
+    if warnings.len() > 10 {
+        ctx.print_line(&format!("… and {} more", warnings.len() - 10));
+    }
+}
+
+fn set_camera(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let id = ctx.check(1, "a string", |a| match &a[0] {
+        Value::Str(s) => Some(s.to_string()),
+        _ => None,
+    })?;
+    let cam = s.stream.cameras.get(&id).cloned().or_else(|| CameraModel::preset(&id)).ok_or_else(|| {
+        fail(ctx, VisionError::InvalidArgument(format!("no camera `{id}` (presets: baxter_wrist, ci_wrist)")))
+    })?;
+    ctx.drop_args(1);
+    s.camera = Some(cam);
+    Ok(())
+}
+
+fn synth_stream(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let (scene, scan, seed) = ctx.check(3, "two strings and an integer", |a| match (&a[0], &a[1], &a[2]) {
+        (Value::Str(x), Value::Str(y), Value::Int(z)) => Some((x.to_string(), y.to_string(), *z)),
+        _ => None,
+    })?;
+    let spec = SceneSpec::preset(&scene, seed as u64).map_err(|e| fail(ctx, e))?;
+    let scan = ScanSpec::parse(&scan).map_err(|e| fail(ctx, e))?;
+    let cam = s.camera.clone().unwrap_or_else(CameraModel::baxter_wrist);
+    if s.stream.cameras.get(&cam.id).is_some_and(|c| *c != cam) {
+        return Err(fail(
+            ctx,
+            VisionError::InvalidArgument(format!("the stream's camera `{}` differs from the focused one", cam.id)),
+        ));
+    }
+    let (synth, _) = spec.scan(&cam, &scan, Quality::Standard, &s.grid).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(3);
+    let n = synth.len();
+    if !s.stream.cameras.contains_key(&cam.id) {
+        s.stream.add_camera(cam.clone()).map_err(|e| fail(ctx, e))?;
+    }
+    for (id, m) in synth.masks {
+        s.stream.masks.entry(id).or_insert(m);
+    }
+    for f in synth.frames {
+        s.stream.push(f).map_err(|e| fail(ctx, e))?;
+    }
+    ctx.push_int(n as i64);
+    Ok(())
+}
+
+fn set_grid(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let [cell, ex, ey, cx, cy] = ctx.check(5, "five numbers", |a| {
+        let v: Vec<f64> = a.iter().map(Value::as_f64).collect::<Option<_>>()?;
+        Some([v[0], v[1], v[2], v[3], v[4]])
+    })?;
+    let grid = GridSpec::from_extent(cell, [ex, ey], [cx, cy, s.table_z], s.workers(), s.config.memory_limit)
+        .map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(5);
+    s.grid = grid;
+    s.clear_scene();
+    Ok(())
+}
+
+fn set_table_z(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let z = ctx.check(1, "a number", |a| a[0].as_f64())?;
+    finite(ctx, "the table height", z)?;
+    ctx.drop_args(1);
+    s.table_z = z;
+    s.grid.anchor.translation.vector.z = z;
+    s.clear_scene();
+    Ok(())
+}
+
+fn render_plane(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let h = ctx.check(1, "a number", |a| a[0].as_f64())?;
+    finite(ctx, "the plane height", h)?;
+    let (map, report) =
+        render(&s.stream, &s.grid, FocalSurface::Height(h), &s.render, &NoProgress).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(1);
+    warn(ctx, &report.warnings);
+    s.observed = Observed::Sums(map);
+    s.report = Some(report);
+    Ok(())
+}
+
+fn render_report(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let r = s.report.clone().ok_or_else(|| ctx.error("nothing has been rendered yet"))?;
+    ctx.push_int(r.frames_used as i64);
+    ctx.push_int((r.skipped_tilt + r.skipped_not_in_front) as i64);
+    ctx.push_int(r.rays_in_map as i64);
+    Ok(())
+}
+
+fn focus_sweep(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let [lo, hi, dh] = ctx.check(3, "three numbers", |a| Some([a[0].as_f64()?, a[1].as_f64()?, a[2].as_f64()?]))?;
+    let hs = planes(lo, hi, dh).map_err(|e| fail(ctx, e))?;
+    let r = sweep(&s.stream, &s.grid, &hs, &s.render, s.depth, false, &NoProgress).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(3);
+    let mut warnings: Vec<String> = r.reports.iter().flat_map(|r| r.warnings.clone()).collect();
+    warnings.dedup();
+    warn(ctx, &warnings);
+    ctx.push_int(hs.len() as i64);
+    s.sweep = Some(r);
+    Ok(())
+}
+
+fn last_sweep<'a>(ctx: &Ctx, s: &'a VisionState) -> Result<&'a SweepResult, RuntimeError> {
+    s.sweep.as_ref().ok_or_else(|| ctx.error("no focus sweep has run (use lf.sweep first)"))
+}
+
+fn depth_ml(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let ml = last_sweep(ctx, s)?.ml.clone();
+    s.observed = Observed::Sums(ml);
+    Ok(())
+}
+
+fn depth_marginal(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let m = last_sweep(ctx, s)?.marginal.clone();
+    s.observed = Observed::Stats(m);
+    Ok(())
+}
+
+fn set_depth_rule(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let rule = ctx.check(1, "a string", |a| match &a[0] {
+        Value::Str(x) => Some(x.to_string()),
+        _ => None,
+    })?;
+    let rule = match rule.as_str() {
+        "variance" => DepthRule::VarianceSum,
+        "logvariance" => DepthRule::LogVariance,
+        other => {
+            return Err(fail(
+                ctx,
+                VisionError::InvalidArgument(format!("unknown depth rule `{other}` (variance or logvariance)")),
+            ))
+        }
+    };
+    ctx.drop_args(1);
+    s.depth.rule = rule;
+    Ok(())
+}
+
+fn set_sharpness(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let g = ctx.check(1, "a number", |a| a[0].as_f64())?;
+    finite(ctx, "the marginal sharpness", g)?;
+    if g <= 0.0 {
+        return Err(fail(
+            ctx,
+            VisionError::InvalidArgument(format!("the marginal sharpness must be positive, not {g}")),
+        ));
+    }
+    ctx.drop_args(1);
+    s.depth.weight = MarginalWeight::Probability { gamma: g };
+    Ok(())
+}
+
+fn height_at(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let [x, y] = ctx.check(2, "two numbers", |a| Some([a[0].as_f64()?, a[1].as_f64()?]))?;
+    finite(ctx, "x", x)?;
+    finite(ctx, "y", y)?;
+    ctx.drop_args(2);
+    let p = s.grid.anchor.inverse() * nalgebra::Point3::new(x, y, s.table_z);
+    let h = match (s.grid.cell_of(p.x, p.y), s.height()) {
+        // The layer is f32: report the decimal it stands for (0.02, not 0.019999999552965164).
+        (Some((i, j)), Some(layer)) => layer[s.grid.index(i, j)].to_string().parse().unwrap_or(f64::NAN),
+        _ => f64::NAN,
+    };
+    ctx.push_double(h);
+    Ok(())
+}
+
+/// The file argument of the image words, as a path under `data_dir`.
+fn file_arg(ctx: &mut Ctx, s: &VisionState) -> Result<PathBuf, RuntimeError> {
+    let p = ctx.check(1, "a string", |a| match &a[0] {
+        Value::Str(x) => Some(x.to_string()),
+        _ => None,
+    })?;
+    Ok(s.path(&p))
+}
+
+fn save_mean(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let path = file_arg(ctx, s)?;
+    save_png(&mean_image(&s.grid, &s.stats()), &path).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(1);
+    Ok(())
+}
+
+fn save_variance(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let path = file_arg(ctx, s)?;
+    save_png(&variance_image(&s.grid, &s.stats(), s.depth.sigma2_min), &path).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(1);
+    Ok(())
+}
+
+/// The observed height layer, or the error saying there is none.
+fn heights(ctx: &Ctx, s: &VisionState) -> Result<Vec<f32>, RuntimeError> {
+    s.height().map(<[f32]>::to_vec).ok_or_else(|| ctx.error("the observed map has no heights (render or sweep first)"))
+}
+
+fn save_depth(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let path = file_arg(ctx, s)?;
+    let h = heights(ctx, s)?;
+    let (lo, hi) = match &s.sweep {
+        Some(r) => (r.planes.first().copied().unwrap_or(0.0), r.planes.last().copied().unwrap_or(0.0)),
+        None => {
+            let v = h.iter().find(|v| !v.is_nan()).map_or(0.0, |v| f64::from(*v));
+            (v, v)
+        }
+    };
+    save_png(&depth_image(&s.grid, &h, lo, hi), &path).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(1);
+    Ok(())
+}
+
+fn save_depth_raw(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let path = file_arg(ctx, s)?;
+    let h = heights(ctx, s)?;
+    save_png(&depth_raw_image(&s.grid, &h), &path).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(1);
+    Ok(())
+}
+
+fn save_counts(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let path = file_arg(ctx, s)?;
+    let counts: Vec<u64> = s.stats().iter().map(|c| c.n).collect();
+    save_png(&counts_image(&s.grid, &counts), &path).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(1);
+    Ok(())
+}
+
+/// The aperture and baffle setters: which setting (0 rows, 1 columns) of which window.
+fn set_window(ctx: &mut Ctx, s: &mut VisionState, baffle: bool, axis: usize) -> Result<(), RuntimeError> {
+    let n = count(ctx, if baffle { "the baffle size" } else { "the aperture size" }, i64::from(!baffle), 16384)? as u32;
+    if baffle {
+        s.render.baffle[axis] = n;
+    } else {
+        s.render.aperture[axis] = n;
+    }
+    Ok(())
+}
+
+const WORDS: &[VisionWord] = &[
+    w("lf.setCamera", "( \"id\" -- )", "focus a camera: one of the stream's, or a preset (baxter_wrist, ci_wrist)", set_camera),
+    w(
+        "lf.synthStream",
+        "( \"scene\" \"scan\" seed -- n )",
+        "append a synthetic scan (Standard quality) seen by the focused camera (else baxter_wrist); scene = flat, calib, objects10 or an object name; scan = \"spiral N\", \"line N\" or \"point N\"; pushes the frames added",
+        synth_stream,
+    ),
+    w("clearStreamBuffers", "( -- )", "empty the current stream", |_, s| {
+        s.stream = Stream::new();
+        Ok(())
+    }),
+    w("streamImageBufferSize", "( -- n )", "the frames in the current stream", |c, s| {
+        c.push_int(s.stream.len() as i64);
+        Ok(())
+    }),
+    w(
+        "lf.setGrid",
+        "( cell extentX extentY cx cy -- )",
+        "the map grid: cells of `cell` m covering the extents (odd sizes), centred at (cx, cy, table z), yaw 0; clears the scene",
+        set_grid,
+    ),
+    w("lf.setTableZ", "( z -- )", "the base-frame height of the table plane (h = 0); clears the scene", set_table_z),
+    w("sceneSetAngularApertureRows", "( n -- )", "aperture rows (pixels, centred on the principal point)", |c, s| set_window(c, s, false, 0)),
+    w("sceneSetAngularApertureCols", "( n -- )", "aperture columns", |c, s| set_window(c, s, false, 1)),
+    w("sceneSetAngularBaffleRows", "( n -- )", "central baffle rows (0 = off)", |c, s| set_window(c, s, true, 0)),
+    w("sceneSetAngularBaffleCols", "( n -- )", "central baffle columns (0 = off)", |c, s| set_window(c, s, true, 1)),
+    w("sceneSetCellCountThreshold", "( n -- )", "n_min: sparser cells take no part in depth", |c, s| {
+        s.depth.min_count = count(c, "the cell count threshold", 1, i64::MAX)? as u64;
+        Ok(())
+    }),
+    w("sceneSetMinSigmaSquared", "( v -- )", "σ²_min, the variance floor (> 0)", |c, s| {
+        let v = c.check(1, "a number", |a| a[0].as_f64())?;
+        if !(v.is_finite() && v > 0.0) {
+            return Err(fail(c, VisionError::InvalidArgument(format!("σ²_min must be positive, not {v}"))));
+        }
+        c.drop_args(1);
+        s.depth.sigma2_min = v;
+        Ok(())
+    }),
+    w("lf.setImageCap", "( n -- )", "use at most n frames per render", |c, s| {
+        s.render.cap = count(c, "the frame cap", 1, i64::MAX)? as usize;
+        Ok(())
+    }),
+    w("lf.setMaxTilt", "( deg -- )", "skip frames tilted more than this", |c, s| {
+        let d = c.check(1, "a number", |a| a[0].as_f64())?;
+        if !(d.is_finite() && (0.0..=90.0).contains(&d)) {
+            return Err(fail(c, VisionError::InvalidArgument(format!("the tilt limit {d}° is outside [0, 90]"))));
+        }
+        c.drop_args(1);
+        s.render.max_tilt = d.to_radians();
+        Ok(())
+    }),
+    w("sceneClearObservedMap", "( -- )", "empty the observed map", |_, s| {
+        s.observed = Observed::Sums(SumsMap::new(s.grid.clone()));
+        Ok(())
+    }),
+    w("sceneRecalculateObservedMusAndSigmas", "( -- )", "no-op: statistics are computed on demand", |_, _| Ok(())),
+    w("lf.render", "( h -- )", "clear the observed map and render the plane h metres above the table", render_plane),
+    w("lf.renderReport", "( -- used skipped raysInMap )", "the last render's frames used and skipped, and rays on the map", render_report),
+    w("lf.sweep", "( hLow hHigh dh -- k )", "focus sweep over the planes hLow, hLow + dh, …, hHigh; computes ML and marginal depth; pushes the plane count", focus_sweep),
+    w("lf.depthML", "( -- )", "observed := the last sweep's maximum-likelihood depth map", depth_ml),
+    w("lf.depthMarginal", "( -- )", "observed := the last sweep's marginal depth map", depth_marginal),
+    w("lf.setDepthRule", "( \"variance\"|\"logvariance\" -- )", "what the ML plane minimises", set_depth_rule),
+    w("lf.setMarginalSharpness", "( γ -- )", "the marginal's weights Π var^(−γ/2) (default 1)", set_sharpness),
+    w("sceneSetDepthPatchHalfWidth", "( n -- )", "ML costs sum over a (2n + 1)² patch", |c, s| {
+        s.depth.patch_half_width = count(c, "the patch half width", 0, 64)? as u32;
+        Ok(())
+    }),
+    w("lf.heightAt", "( x y -- h )", "the observed height at a base-frame point (NaN if unknown)", height_at),
+    w("sceneSaveObservedMapImage", "( \"file.png\" -- )", "the observed map's mean colours as a north-up PNG", save_mean),
+    w("lf.saveVariance", "( \"file.png\" -- )", "the observed map's variance through the colormap", save_variance),
+    w("lf.saveDepth", "( \"file.png\" -- )", "the observed heights through the colormap over the sweep's range", save_depth),
+    w("lf.saveDepthRaw", "( \"file.png\" -- )", "the observed heights as 16-bit grey, 0.1 mm steps (65535 unknown)", save_depth_raw),
+    w("lf.saveCounts", "( \"file.png\" -- )", "the observed rays per cell through the colormap (log scale)", save_counts),
+];

@@ -1,0 +1,106 @@
+//! The Back words of vision.md §18 on a machine with the vision pack: §23 tests 9 and 46 (bad
+//! arguments leave the stack and the state as they were), and a scan → render → sweep → depth
+//! → images session whose PNGs are read back from a scratch folder.
+#![allow(clippy::unwrap_used)]
+
+use back_lang::{builtins_with, CaptureOutput, Value, Vm};
+use back_vision::{VisionConfig, VisionPack};
+use std::path::PathBuf;
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("back-vision-words-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn machine(dir: &std::path::Path) -> (Vm, CaptureOutput) {
+    let pack = VisionPack::new(VisionConfig { data_dir: dir.to_path_buf(), ..VisionConfig::default() });
+    let b = builtins_with(&[("vision", &pack)]).unwrap();
+    let mut vm = Vm::new(b, "vision");
+    let out = CaptureOutput::default();
+    vm.set_output(Box::new(out.clone()));
+    (vm, out)
+}
+
+/// Runs text; the error message if it failed.
+fn run(vm: &mut Vm, text: &str) -> Option<String> {
+    vm.run("<t>", text).err().map(|e| e.render().lines().next().unwrap_or("").to_string())
+}
+
+fn stack(vm: &Vm) -> Vec<String> {
+    vm.data_stack().iter().map(Value::repr).collect()
+}
+
+#[test]
+fn bad_arguments_are_refused_and_change_nothing() {
+    let d = scratch("bad");
+    let (mut vm, _) = machine(&d);
+    // §23 test 9: an absurd grid names its cell count and the limit; the old grid stays.
+    let e = run(&mut vm, "1e-4 100 100 0 0 lf.setGrid").unwrap();
+    assert!(e.contains("`lf.setGrid`") && e.contains("1000002000001") && e.contains("2147483648"), "{e}");
+    assert_eq!(stack(&vm).len(), 5, "the arguments are back on the stack");
+    vm.clear_stacks();
+    let e = run(&mut vm, "0 0.5 0.5 0 0 lf.setGrid").unwrap();
+    assert!(e.contains("`lf.setGrid`: a grid needs a positive extent and cell size"), "{e}");
+    vm.clear_stacks();
+    // The default grid is still there: a point 0.2 m off the centre lies on it (251 × 2 mm).
+    assert_eq!(run(&mut vm, "0.2 0.2 lf.heightAt"), None);
+    assert_eq!(stack(&vm), ["nan"], "no heights yet, but on the grid");
+    vm.clear_stacks();
+    // §23 test 46.
+    let e = run(&mut vm, "\"a\" lf.render").unwrap();
+    assert!(e.contains("`lf.render` expected a number, found \"a\""), "{e}");
+    assert_eq!(stack(&vm), ["\"a\""]);
+    vm.clear_stacks();
+    let e = run(&mut vm, "\"ci_wrist\" lf.setCamera \"flat\" \"point 2\" 1 lf.synthStream pop nan lf.render").unwrap();
+    assert!(e.contains("`lf.render`: the plane height must be a finite number"), "{e}");
+    vm.clear_stacks();
+    let e = run(&mut vm, "2.0 lf.setImageCap").unwrap();
+    assert!(e.contains("`lf.setImageCap` expected an integer, found 2.0"), "{e}");
+    vm.clear_stacks();
+    let e = run(&mut vm, "\"nowhere\" lf.setCamera").unwrap();
+    assert!(e.contains("no camera `nowhere`"), "{e}");
+    vm.clear_stacks();
+    let e = run(&mut vm, "\"moon\" \"spiral 4\" 1 lf.synthStream").unwrap();
+    assert!(e.contains("unknown scene `moon`"), "{e}");
+    assert_eq!(stack(&vm).len(), 3);
+    vm.clear_stacks();
+    let e = run(&mut vm, "clearStreamBuffers 0 lf.render").unwrap();
+    assert!(e.contains("`lf.render`: the stream has no frames"), "{e}");
+    vm.clear_stacks();
+    let e = run(&mut vm, "lf.depthML").unwrap();
+    assert!(e.contains("no focus sweep has run"), "{e}");
+    vm.clear_stacks();
+    let e = run(&mut vm, "0.1 0 0.01 lf.sweep").unwrap();
+    assert!(e.contains("`lf.sweep`"), "{e}");
+    assert_eq!(stack(&vm).len(), 3);
+}
+
+#[test]
+fn a_scan_renders_sweeps_and_writes_its_images() {
+    let d = scratch("session");
+    let (mut vm, out) = machine(&d);
+    let program = "\"ci_wrist\" lf.setCamera 200 sceneSetAngularApertureRows 320 sceneSetAngularApertureCols
+        \"clampS\" \"spiral 48\" 7 lf.synthStream streamImageBufferSize
+        0 lf.render lf.renderReport \"m.png\" sceneSaveObservedMapImage \"v.png\" lf.saveVariance \"c.png\" lf.saveCounts
+        0 0.05 0.005 lf.sweep lf.depthML \"d.png\" lf.saveDepth \"r.png\" lf.saveDepthRaw
+        0 0 lf.heightAt 0.1 0.1 lf.heightAt";
+    assert_eq!(run(&mut vm, program), None);
+    let st = stack(&vm);
+    assert_eq!(&st[..2], ["48", "48"], "{st:?}");
+    assert_eq!(st[3], "0", "no frame skipped");
+    let rays: i64 = st[4].parse().unwrap();
+    assert!(rays > 1_000_000, "{rays}");
+    assert_eq!(st[5], "11", "planes 0 … 0.05");
+    // clampS is 1.9 cm tall: the nearest plane is 0.02; the table is 0.
+    assert_eq!(&st[6..], ["0.02", "0.0"]);
+    assert_eq!(out.text(), "", "the full-image aperture fits: no warning");
+    for f in ["m.png", "v.png", "c.png", "d.png"] {
+        let img = image::open(d.join(f)).unwrap().to_rgb8();
+        assert_eq!(img.dimensions(), (251, 251), "{f}");
+    }
+    let raw = image::open(d.join("r.png")).unwrap().to_luma16();
+    // The centre cell (125, 125) is row 125: the clamp's top, 0.02 m → 10200.
+    assert_eq!(raw.get_pixel(125, 125).0[0], 10_200);
+}
