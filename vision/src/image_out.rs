@@ -66,6 +66,15 @@ pub fn counts_image(grid: &GridSpec, counts: &[u64]) -> RgbImage {
     })
 }
 
+/// Discrepancy density: 8-bit grey round(255·clamp(D, 0, 1)).
+pub fn density_image(grid: &GridSpec, density: &[f64]) -> ImageBuffer<Luma<u8>, Vec<u8>> {
+    let (nx, ny) = (grid.nx, grid.ny);
+    ImageBuffer::from_fn(nx, ny, |col, row| {
+        let d = density.get(grid.index(col, ny - 1 - row)).copied().unwrap_or(0.0);
+        Luma([(255.0 * if d.is_nan() { 0.0 } else { d.clamp(0.0, 1.0) } + 0.5).floor() as u8])
+    })
+}
+
 /// Writes an image as PNG, naming the file in the error.
 pub fn save_png<P, C>(image: &ImageBuffer<P, C>, path: &Path) -> Result<()>
 where

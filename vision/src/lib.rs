@@ -4,6 +4,7 @@
 
 pub mod camera;
 pub mod color;
+pub mod discrepancy;
 pub mod error;
 pub mod grid;
 pub mod image_out;

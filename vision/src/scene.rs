@@ -78,7 +78,11 @@ pub enum Table {
     Uniform([f64; 3]),
 }
 
-fn magic_paper(seed: u64, x: f64, y: f64) -> [f64; 3] {
+/// Textures are the same in every scan (a re-scan with another seed sees the same table and the
+/// same objects; only placement, gain, noise and encoder errors follow the seed).
+const TEXTURE_SEED: u64 = 0x7E57;
+
+fn magic_paper(x: f64, y: f64) -> [f64; 3] {
     const BASE: [f64; 3] = [140.0, 128.0, 116.0];
     const LAMBDA: [f64; 3] = [0.0045, 0.007, 0.011];
     const PHI_DEG: [f64; 3] = [10.0, 70.0, 130.0];
@@ -92,7 +96,7 @@ fn magic_paper(seed: u64, x: f64, y: f64) -> [f64; 3] {
             a[c] += C[k][c] * s;
         }
     }
-    let v = value_noise(seed, 0, x / 0.003, y / 0.003);
+    let v = value_noise(TEXTURE_SEED, 0, x / 0.003, y / 0.003);
     [0, 1, 2].map(|c| (a[c] + 14.0 * v[c]).clamp(0.0, 255.0))
 }
 
@@ -230,7 +234,7 @@ impl Placed {
     /// The albedo at an object-frame surface point: the base colour with "waves" (two sine
     /// waves along colour directions, phases from the name) and value noise; tops use (x, y),
     /// sides (x + z, y + z).
-    fn albedo(&self, seed: u64, p: &Point3<f64>, nz: f64) -> [f64; 3] {
+    fn albedo(&self, p: &Point3<f64>, nz: f64) -> [f64; 3] {
         let k = &self.kind;
         if !k.textured {
             return k.rgb;
@@ -242,7 +246,7 @@ impl Placed {
         let (a1, a2) = (20f64.to_radians(), 100f64.to_radians());
         let w1 = 30.0 * (TAU * (x * a1.cos() + y * a1.sin()) / 0.005 + ph1).sin();
         let w2 = 30.0 * (TAU * (x * a2.cos() + y * a2.sin()) / 0.008 + ph2).sin();
-        let v = value_noise(seed, name, x / 0.003, y / 0.003);
+        let v = value_noise(TEXTURE_SEED, name, x / 0.003, y / 0.003);
         let d1 = [1.0, -0.5, -0.5];
         let d2 = [-0.5, 1.0, -0.5];
         [0, 1, 2].map(|c| (k.rgb[c] + w1 * d1[c] + w2 * d2[c] + 10.0 * v[c]).clamp(0.0, 255.0))
@@ -357,7 +361,7 @@ impl SceneSpec {
             let t = -o.z / d.z;
             let p = o + d * t;
             let albedo = match &self.table {
-                Table::MagicPaper => magic_paper(self.seed, p.x, p.y),
+                Table::MagicPaper => magic_paper(p.x, p.y),
                 Table::Uniform(c) => *c,
             };
             best = Some((t, albedo, 1.0));
@@ -365,7 +369,7 @@ impl SceneSpec {
         for obj in &self.objects {
             if let Some((t, q, nz)) = obj.intersect(o, d) {
                 if best.as_ref().is_none_or(|b| t < b.0) {
-                    best = Some((t, obj.albedo(self.seed, &q, nz), nz));
+                    best = Some((t, obj.albedo(&q, nz), nz));
                 }
             }
         }

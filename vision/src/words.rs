@@ -4,9 +4,12 @@
 //! change anything; a `VisionError` becomes "`word`: message".
 
 use crate::camera::{CameraModel, FocalSurface};
+use crate::discrepancy::{discrepancy, resample, Discrepancy, DiscrepancyMode, DiscrepancySettings};
 use crate::error::VisionError;
 use crate::grid::{CellStats, GridSpec, StatsMap, SumsMap, DEFAULT_MEMORY_LIMIT};
-use crate::image_out::{counts_image, depth_image, depth_raw_image, mean_image, save_png, variance_image};
+use crate::image_out::{
+    counts_image, density_image, depth_image, depth_raw_image, mean_image, save_png, variance_image,
+};
 use crate::render::{render, NoProgress, RenderReport, RenderSettings};
 use crate::scene::{Quality, ScanSpec, SceneSpec};
 use crate::stream::Stream;
@@ -47,6 +50,10 @@ pub struct VisionState {
     observed: Observed,
     report: Option<RenderReport>,
     sweep: Option<SweepResult>,
+    background: Option<StatsMap>,
+    predicted: Option<StatsMap>,
+    discrepancy: Option<Discrepancy>,
+    change: DiscrepancySettings,
 }
 
 impl VisionState {
@@ -63,13 +70,25 @@ impl VisionState {
             depth: DepthSettings::default(),
             report: None,
             sweep: None,
+            background: None,
+            predicted: None,
+            discrepancy: None,
+            change: DiscrepancySettings::default(),
         }
     }
 
+    /// A new grid or table height: the maps of the old one go (the background stays, and is
+    /// resampled when the predicted map is composed).
     fn clear_scene(&mut self) {
         self.observed = Observed::Sums(SumsMap::new(self.grid.clone()));
         self.sweep = None;
         self.report = None;
+        self.predicted = None;
+        self.discrepancy = None;
+    }
+
+    fn observed_stats(&self) -> StatsMap {
+        StatsMap { grid: self.grid.clone(), cells: self.stats(), height: self.height().map(<[f32]>::to_vec) }
     }
 
     fn stats(&self) -> Vec<CellStats> {
@@ -139,6 +158,7 @@ impl WordPack for VisionPack {
                 (word.f)(ctx, &mut s)
             })?;
         }
+        registry.source("vision.back", RECIPES);
         Ok(())
     }
 }
@@ -399,6 +419,74 @@ fn save_counts(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
     Ok(())
 }
 
+fn set_background(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let _ = ctx;
+    s.background = Some(s.observed_stats());
+    Ok(())
+}
+
+fn compose_predicted(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let bg = s
+        .background
+        .as_ref()
+        .ok_or_else(|| ctx.error("there is no background (use sceneSetBackgroundFromObserved)"))?;
+    // No object models exist yet to paint over it (§11.5), so the prediction is the background.
+    s.predicted = Some(resample(bg, &s.grid));
+    Ok(())
+}
+
+fn update_discrepancy(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let predicted =
+        s.predicted.as_ref().ok_or_else(|| ctx.error("there is no predicted map (use sceneComposePredictedMap)"))?;
+    let settings = DiscrepancySettings { min_count: s.depth.min_count, ..s.change };
+    let d = discrepancy(&s.observed_stats(), predicted, &settings).map_err(|e| fail(ctx, e))?;
+    s.discrepancy = Some(d);
+    Ok(())
+}
+
+fn last_discrepancy<'a>(ctx: &Ctx, s: &'a VisionState) -> Result<&'a Discrepancy, RuntimeError> {
+    s.discrepancy.as_ref().ok_or_else(|| ctx.error("no discrepancy has been computed (use sceneUpdateDiscrepancy)"))
+}
+
+fn count_discrepant(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let t = ctx.check(1, "a number", |a| a[0].as_f64())?;
+    finite(ctx, "the threshold", t)?;
+    let n = last_discrepancy(ctx, s)?.count_above(t);
+    ctx.drop_args(1);
+    ctx.push_int(n as i64);
+    Ok(())
+}
+
+fn discrepancy_at(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let [x, y] = ctx.check(2, "two numbers", |a| Some([a[0].as_f64()?, a[1].as_f64()?]))?;
+    finite(ctx, "x", x)?;
+    finite(ctx, "y", y)?;
+    let d = last_discrepancy(ctx, s)?;
+    let p = s.grid.anchor.inverse() * nalgebra::Point3::new(x, y, s.table_z);
+    let v = s.grid.cell_of(p.x, p.y).map_or(0.0, |(i, j)| d.magnitude[s.grid.index(i, j)]);
+    ctx.drop_args(2);
+    ctx.push_double(v);
+    Ok(())
+}
+
+fn save_density(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let path = file_arg(ctx, s)?;
+    let d = last_discrepancy(ctx, s)?;
+    save_png(&density_image(&s.grid, &d.density), &path).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(1);
+    Ok(())
+}
+
+fn set_std_dev(ctx: &mut Ctx, s: &mut VisionState, channel: usize) -> Result<(), RuntimeError> {
+    let v = ctx.check(1, "a number", |a| a[0].as_f64())?;
+    if !(v.is_finite() && v > 0.0) {
+        return Err(fail(ctx, VisionError::InvalidArgument(format!("a standard deviation must be positive, not {v}"))));
+    }
+    ctx.drop_args(1);
+    s.change.std_dev[channel] = v;
+    Ok(())
+}
+
 /// The aperture and baffle setters: which setting (0 rows, 1 columns) of which window.
 fn set_window(ctx: &mut Ctx, s: &mut VisionState, baffle: bool, axis: usize) -> Result<(), RuntimeError> {
     let n = count(ctx, if baffle { "the baffle size" } else { "the aperture size" }, i64::from(!baffle), 16384)? as u32;
@@ -485,4 +573,42 @@ const WORDS: &[VisionWord] = &[
     w("lf.saveDepth", "( \"file.png\" -- )", "the observed heights through the colormap over the sweep's range", save_depth),
     w("lf.saveDepthRaw", "( \"file.png\" -- )", "the observed heights as 16-bit grey, 0.1 mm steps (65535 unknown)", save_depth_raw),
     w("lf.saveCounts", "( \"file.png\" -- )", "the observed rays per cell through the colormap (log scale)", save_counts),
+    w("sceneSetBackgroundFromObserved", "( -- )", "background := the observed map (the empty scene)", set_background),
+    w("sceneSetDiscrepancyModePoint", "( -- )", "change test: naive Bayes over the channels", |_, s| {
+        s.change.mode = DiscrepancyMode::Point;
+        Ok(())
+    }),
+    w("sceneSetDiscrepancyModeNoisyOr", "( -- )", "change test: Noisy-Or of per-channel indicators (default)", |_, s| {
+        s.change.mode = DiscrepancyMode::NoisyOr;
+        Ok(())
+    }),
+    w("sceneSetDiscrepancyModeDot", "( -- )", "change test: the overlap of observed and predicted Gaussians", |_, s| {
+        s.change.mode = DiscrepancyMode::Dot;
+        Ok(())
+    }),
+    w("sceneDiscrepancyMode", "( -- n )", "0 Point, 1 NoisyOr, 2 Dot", |c, s| {
+        c.push_int(s.change.mode.number());
+        Ok(())
+    }),
+    w("sceneSetPredictedStdDevY", "( σ -- )", "s_Y, the predicted deviation of a cell mean's Y (default 16)", |c, s| set_std_dev(c, s, 0)),
+    w("sceneSetPredictedStdDevColor", "( σ -- )", "s_C, the predicted deviation of Cb and Cr (default 4)", |c, s| set_std_dev(c, s, 1)),
+    w("sceneComposePredictedMap", "( -- )", "predicted := the background resampled onto the grid", compose_predicted),
+    w("sceneUpdateDiscrepancy", "( -- )", "the change magnitude and density of observed against predicted", update_discrepancy),
+    w("sceneCountDiscrepantCells", "( t -- n )", "cells whose discrepancy density exceeds t", count_discrepant),
+    w("scenePushTotalDiscrepancy", "( -- v )", "the sum of the discrepancy density", |c, s| {
+        let v = last_discrepancy(c, s)?.total();
+        c.push_double(v);
+        Ok(())
+    }),
+    w("lf.discrepancyAt", "( x y -- p )", "the change magnitude at a base-frame point (0 off the map)", discrepancy_at),
+    w("sceneSaveDiscrepancyDensityImage", "( \"file.png\" -- )", "the discrepancy density as 8-bit grey", save_density),
 ];
+
+/// The `vision.back` recipes built so far (§18.3).
+const RECIPES: &str = "
+( sceneSetDiscrepancyModeNoisyOr 20 sceneSetCellCountThreshold )
+\"( -- ) the table defaults: Noisy-Or change detection, 20 rays per cell\" \"tableInit\" define
+( sceneComposePredictedMap sceneUpdateDiscrepancy )
+\"( -- ) compose the predicted map and compute the discrepancy\" \"tableUpdateMaps\" define
+( 0 lf.render ) \"( -- ) render the table plane from the stream\" \"tableReconstructFromStream\" define
+";

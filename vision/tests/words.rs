@@ -18,6 +18,7 @@ fn machine(dir: &std::path::Path) -> (Vm, CaptureOutput) {
     let pack = VisionPack::new(VisionConfig { data_dir: dir.to_path_buf(), ..VisionConfig::default() });
     let b = builtins_with(&[("vision", &pack)]).unwrap();
     let mut vm = Vm::new(b, "vision");
+    vm.load_pack_sources().unwrap();
     let out = CaptureOutput::default();
     vm.set_output(Box::new(out.clone()));
     (vm, out)
@@ -103,4 +104,24 @@ fn a_scan_renders_sweeps_and_writes_its_images() {
     let raw = image::open(d.join("r.png")).unwrap().to_luma16();
     // The centre cell (125, 125) is row 125: the clamp's top, 0.02 m → 10200.
     assert_eq!(raw.get_pixel(125, 125).0[0], 10_200);
+}
+
+#[test]
+fn an_empty_table_rescanned_shows_no_change() {
+    // §23 test 47: the end-to-end session, with the full 320 × 200 image as the aperture.
+    let d = scratch("change");
+    let (mut vm, _) = machine(&d);
+    let program = "\"ci_wrist\" lf.setCamera 200 sceneSetAngularApertureRows 320 sceneSetAngularApertureCols
+        \"flat\" \"spiral 48\" 7 lf.synthStream pop tableInit 0 lf.render
+        \"m.png\" sceneSaveObservedMapImage \"v.png\" lf.saveVariance sceneSetBackgroundFromObserved
+        clearStreamBuffers \"flat\" \"spiral 48\" 8 lf.synthStream pop 0 lf.render tableUpdateMaps
+        0.5 sceneCountDiscrepantCells scenePushTotalDiscrepancy \"dd.png\" sceneSaveDiscrepancyDensityImage";
+    assert_eq!(run(&mut vm, program), None);
+    let st = stack(&vm);
+    let discrepant: f64 = st[0].parse().unwrap();
+    for f in ["m.png", "v.png", "dd.png"] {
+        assert_eq!(image::open(d.join(f)).unwrap().to_rgb8().dimensions(), (251, 251), "{f}");
+    }
+    // Valid cells: those both renders cover densely; well over 20 000 on this grid.
+    assert!(discrepant <= 0.001 * 20_000.0, "{st:?}");
 }
