@@ -24,6 +24,26 @@ pub enum VisionError {
     /// A file could not be written or read.
     #[error("{path}: {reason}")]
     Io { path: String, reason: String },
+    /// Saving into a folder that already holds something.
+    #[error("{path} is not empty: a stream is saved into a new or empty folder")]
+    DirectoryNotEmpty { path: String },
+    /// `stream.json` is missing or unreadable.
+    #[error("{path}: {reason}")]
+    IndexMissing { path: String, reason: String },
+    /// `stream.json` is not valid JSON.
+    #[error("stream.json is not valid JSON (line {line}, column {column})")]
+    IndexSyntax { line: usize, column: usize },
+    /// The index is not a back-vision stream.
+    #[error("stream.json is not a back-vision stream (its \"format\" is not \"back-vision-stream\")")]
+    NotAStream,
+    #[error("stream.json has version {found}; this build reads {supported:?}")]
+    UnknownVersion { found: i64, supported: Vec<i64> },
+    /// No camera of the index is usable.
+    #[error("the stream defines no usable camera")]
+    NoCameras,
+    /// A strict load met problems.
+    #[error("the stream has problems: {}", problems.join("; "))]
+    StreamInvalid { problems: Vec<String> },
     /// A frame names a camera the stream does not define.
     #[error("frame {index} names camera `{camera}`, which the stream does not define")]
     UnknownCamera { index: usize, camera: String },

@@ -12,7 +12,7 @@ use crate::image_out::{
 };
 use crate::render::{render, NoProgress, RenderReport, RenderSettings};
 use crate::scene::{Quality, ScanSpec, SceneSpec};
-use crate::stream::Stream;
+use crate::stream::{LoadOptions, Stream};
 use crate::sweep::{planes, sweep, DepthRule, DepthSettings, MarginalWeight, SweepResult};
 use back_lang::{Ctx, Registry, RegistryError, RuntimeError, Value, WordPack};
 use std::path::PathBuf;
@@ -487,6 +487,40 @@ fn set_std_dev(ctx: &mut Ctx, s: &mut VisionState, channel: usize) -> Result<(),
     Ok(())
 }
 
+fn save_stream(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let dir = file_arg(ctx, s)?;
+    s.stream.save(&dir).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(1);
+    Ok(())
+}
+
+/// `lf.loadStream` (replace) and `lf.appendStream` (extend).
+fn load_stream(ctx: &mut Ctx, s: &mut VisionState, append: bool) -> Result<(), RuntimeError> {
+    let dir = file_arg(ctx, s)?;
+    let loaded = Stream::load(&dir, LoadOptions::default()).map_err(|e| fail(ctx, e))?;
+    let mut stream = if append { s.stream.clone() } else { Stream::new() };
+    for (id, cam) in &loaded.stream.cameras {
+        if stream.cameras.get(id).is_some_and(|c| c != cam) {
+            return Err(ctx.error(format!("camera `{id}` of {} differs from the stream's", dir.display())));
+        }
+        stream.cameras.insert(id.clone(), cam.clone());
+    }
+    for (id, m) in loaded.stream.masks {
+        stream.masks.entry(id).or_insert(m);
+    }
+    let good = loaded.stream.frames.len();
+    for f in loaded.stream.frames {
+        stream.push(f).map_err(|e| fail(ctx, e))?;
+    }
+    ctx.drop_args(1);
+    let lines: Vec<String> = loaded.problems.iter().map(ToString::to_string).collect();
+    warn(ctx, &lines);
+    s.stream = stream;
+    ctx.push_int(good as i64);
+    ctx.push_int(loaded.problems.iter().filter(|p| !p.is_note()).count() as i64);
+    Ok(())
+}
+
 /// The aperture and baffle setters: which setting (0 rows, 1 columns) of which window.
 fn set_window(ctx: &mut Ctx, s: &mut VisionState, baffle: bool, axis: usize) -> Result<(), RuntimeError> {
     let n = count(ctx, if baffle { "the baffle size" } else { "the aperture size" }, i64::from(!baffle), 16384)? as u32;
@@ -514,6 +548,9 @@ const WORDS: &[VisionWord] = &[
         c.push_int(s.stream.len() as i64);
         Ok(())
     }),
+    w("lf.saveStream", "( \"dir\" -- )", "write the stream as a folder (index and PNG frames); the folder must be new or empty", save_stream),
+    w("lf.loadStream", "( \"dir\" -- nGood nBad )", "replace the stream by the one in a folder; frames loaded and problems (each printed)", |c, s| load_stream(c, s, false)),
+    w("lf.appendStream", "( \"dir\" -- nGood nBad )", "add the frames of a stream folder to the current stream", |c, s| load_stream(c, s, true)),
     w(
         "lf.setGrid",
         "( cell extentX extentY cx cy -- )",

@@ -125,3 +125,24 @@ fn an_empty_table_rescanned_shows_no_change() {
     // Valid cells: those both renders cover densely; well over 20 000 on this grid.
     assert!(discrepant <= 0.001 * 20_000.0, "{st:?}");
 }
+
+#[test]
+fn streams_save_load_and_append_through_the_words() {
+    let d = scratch("streams");
+    let (mut vm, out) = machine(&d);
+    let program = "\"ci_wrist\" lf.setCamera \"flat\" \"point 3\" 1 lf.synthStream pop \"s1\" lf.saveStream
+        \"s1\" lf.loadStream \"s1\" lf.appendStream streamImageBufferSize";
+    assert_eq!(run(&mut vm, program), None);
+    assert_eq!(stack(&vm), ["3", "0", "3", "0", "6"]);
+    assert_eq!(out.text(), "");
+    let e = run(&mut vm, "\"s1\" lf.saveStream").unwrap();
+    assert!(e.contains("`lf.saveStream`") && e.contains("is not empty"), "{e}");
+    vm.clear_stacks();
+    std::fs::remove_file(d.join("s1/images/000001.png")).unwrap();
+    assert_eq!(run(&mut vm, "\"s1\" lf.loadStream"), None);
+    assert_eq!(stack(&vm), ["2", "1"]);
+    assert_eq!(out.text(), "warning: frame 1: image images/000001.png is missing\n");
+    vm.clear_stacks();
+    let e = run(&mut vm, "\"nowhere\" lf.loadStream").unwrap();
+    assert!(e.contains("`lf.loadStream`") && e.contains("stream.json"), "{e}");
+}

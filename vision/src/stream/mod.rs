@@ -1,5 +1,10 @@
-//! Streams of pose-annotated frames (vision.md §5.1): frames in time order, the camera models
-//! they name, and per-camera usability masks kept as per-row column intervals.
+//! Streams of pose-annotated frames (vision.md §5): frames in time order, the camera models they
+//! name, per-camera usability masks kept as per-row column intervals, pose interpolation, and
+//! (in `format`) the on-disk folder of a JSON index and PNG frames.
+
+mod format;
+
+pub use format::{LoadOptions, Loaded, Problem};
 
 use crate::camera::{CameraModel, Iso3};
 use crate::color::rgb_to_ycc;
@@ -8,6 +13,14 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 
 pub type CameraId = String;
+
+/// Where a frame's pixels came from, so that saving never re-encodes from YCbCr (§4): the PNG
+/// it was loaded from (copied byte for byte), or its original RGB.
+#[derive(Clone, Debug, PartialEq)]
+pub enum FrameSource {
+    File(std::path::PathBuf),
+    Rgb(Arc<[u8]>),
+}
 
 /// One image with its camera pose: T_BC (and T_BE when known), pixels as interleaved
 /// (Y, Cb, Cr) bytes, row-major.
@@ -18,13 +31,14 @@ pub struct Frame {
     pub pose: Iso3,
     pub ee_pose: Option<Iso3>,
     pub ycc: Arc<[u8]>,
+    pub source: FrameSource,
 }
 
 impl Frame {
-    /// A frame from 8-bit RGB pixels (converted once, §4).
+    /// A frame from 8-bit RGB pixels (converted once, §4; the RGB is kept for saving).
     pub fn from_rgb(camera: &str, t: f64, pose: Iso3, ee_pose: Option<Iso3>, rgb: &[u8]) -> Frame {
         let ycc: Vec<u8> = rgb.chunks_exact(3).flat_map(|p| rgb_to_ycc([p[0], p[1], p[2]])).collect();
-        Frame { camera: camera.into(), t, pose, ee_pose, ycc: ycc.into() }
+        Frame { camera: camera.into(), t, pose, ee_pose, ycc: ycc.into(), source: FrameSource::Rgb(rgb.into()) }
     }
 
     /// A frame whose camera pose follows from the end-effector pose: T_BC = T_BE ∘ T_EC.
