@@ -19,6 +19,6 @@ pub use error::{Result, VisionError};
 pub use grid::{CellStats, GridSpec, StatsMap, SumsMap};
 pub use render::{render, render_into, NoProgress, Progress, RenderReport, RenderSettings};
 pub use scene::{GroundTruth, Quality, ScanSpec, SceneSpec};
-pub use stream::{interpolate_pose, Frame, Mask, Stream};
+pub use stream::{interpolate_pose, CameraFeed, FeedBatch, FeedImage, Frame, Mask, RecordStats, Stream};
 pub use sweep::{planes, sweep, DepthRegisters, DepthRule, DepthSettings, MarginalWeight, SweepResult};
 pub use words::{VisionConfig, VisionPack};

@@ -12,7 +12,7 @@ use crate::image_out::{
 };
 use crate::render::{render, NoProgress, RenderReport, RenderSettings};
 use crate::scene::{Quality, ScanSpec, SceneSpec};
-use crate::stream::{LoadOptions, Stream};
+use crate::stream::{CameraFeed, LoadOptions, RecordStats, Recorder, Stream};
 use crate::sweep::{planes, sweep, DepthRule, DepthSettings, MarginalWeight, SweepResult};
 use back_lang::{Ctx, Registry, RegistryError, RuntimeError, Value, WordPack};
 use std::path::PathBuf;
@@ -54,6 +54,11 @@ pub struct VisionState {
     predicted: Option<StatsMap>,
     discrepancy: Option<Discrepancy>,
     change: DiscrepancySettings,
+    feeds: std::collections::BTreeMap<String, Arc<dyn CameraFeed>>,
+    /// The feed the focused camera comes from, if it does.
+    focused_feed: Option<String>,
+    recorder: Option<Recorder>,
+    record_stats: Option<RecordStats>,
 }
 
 impl VisionState {
@@ -74,6 +79,17 @@ impl VisionState {
             predicted: None,
             discrepancy: None,
             change: DiscrepancySettings::default(),
+            feeds: Default::default(),
+            focused_feed: None,
+            recorder: None,
+            record_stats: None,
+        }
+    }
+
+    /// Moves whatever the recording feed has produced into the stream.
+    fn pump(&mut self) {
+        if let Some(r) = self.recorder.as_mut() {
+            r.pump(&mut self.stream);
         }
     }
 
@@ -138,7 +154,9 @@ const fn w(
     VisionWord { name, effect, doc, f }
 }
 
-/// The light-field words, installed with their shared state.
+/// The light-field words, installed with their shared state. Clones share that state, so the
+/// host keeps one to attach camera feeds and to pump the recorder once per tick.
+#[derive(Clone)]
 pub struct VisionPack {
     state: Shared,
 }
@@ -146,6 +164,20 @@ pub struct VisionPack {
 impl VisionPack {
     pub fn new(config: VisionConfig) -> VisionPack {
         VisionPack { state: Arc::new(Mutex::new(VisionState::new(config))) }
+    }
+
+    /// Makes a camera feed available to `lf.setCamera` under `id`.
+    pub fn attach_feed(&self, id: &str, feed: Arc<dyn CameraFeed>) {
+        if let Ok(mut s) = self.state.lock() {
+            s.feeds.insert(id.to_string(), feed);
+        }
+    }
+
+    /// Drains the recording feed into the stream (the host calls this once per tick).
+    pub fn pump(&self) {
+        if let Ok(mut s) = self.state.lock() {
+            s.pump();
+        }
     }
 }
 
@@ -155,6 +187,7 @@ impl WordPack for VisionPack {
             let state = self.state.clone();
             registry.word(word.name, word.effect).doc(word.doc).native(move |ctx| {
                 let mut s = state.lock().map_err(|_| ctx.error("the vision state was poisoned by an earlier panic"))?;
+                s.pump();
                 (word.f)(ctx, &mut s)
             })?;
         }
@@ -201,10 +234,20 @@ fn set_camera(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
         Value::Str(s) => Some(s.to_string()),
         _ => None,
     })?;
-    let cam = s.stream.cameras.get(&id).cloned().or_else(|| CameraModel::preset(&id)).ok_or_else(|| {
-        fail(ctx, VisionError::InvalidArgument(format!("no camera `{id}` (presets: baxter_wrist, ci_wrist)")))
-    })?;
+    let feed = s.feeds.get(&id).map(|f| f.model());
+    let cam = feed.clone().or_else(|| s.stream.cameras.get(&id).cloned()).or_else(|| CameraModel::preset(&id));
+    let Some(cam) = cam else {
+        let feeds: Vec<&str> = s.feeds.keys().map(String::as_str).collect();
+        return Err(fail(
+            ctx,
+            VisionError::InvalidArgument(format!(
+                "no camera `{id}` (feeds: {}; presets: baxter_wrist, ci_wrist)",
+                if feeds.is_empty() { "none".to_string() } else { feeds.join(", ") }
+            )),
+        ));
+    };
     ctx.drop_args(1);
+    s.focused_feed = feed.map(|_| id);
     s.camera = Some(cam);
     Ok(())
 }
@@ -487,6 +530,31 @@ fn set_std_dev(ctx: &mut Ctx, s: &mut VisionState, channel: usize) -> Result<(),
     Ok(())
 }
 
+fn start_recording(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    if s.recorder.is_some() {
+        return Err(ctx.error("already recording (deactivateSensorStreaming first)"));
+    }
+    let Some(feed) = s.focused_feed.as_ref().and_then(|id| s.feeds.get(id)).cloned() else {
+        return Err(ctx.error("the focused camera is not a feed (lf.setCamera one of the robot's cameras first)"));
+    };
+    let cam = feed.model();
+    match s.stream.cameras.get(&cam.id) {
+        Some(c) if *c != cam => {
+            return Err(ctx.error(format!("the stream's camera `{}` differs from the feed's", cam.id)))
+        }
+        Some(_) => {}
+        None => s.stream.add_camera(cam).map_err(|e| fail(ctx, e))?,
+    }
+    s.recorder = Some(Recorder::start(feed));
+    Ok(())
+}
+
+fn stop_recording(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let r = s.recorder.take().ok_or_else(|| ctx.error("not recording (activateSensorStreaming first)"))?;
+    s.record_stats = Some(r.stop(&mut s.stream));
+    Ok(())
+}
+
 fn save_stream(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
     let dir = file_arg(ctx, s)?;
     s.stream.save(&dir).map_err(|e| fail(ctx, e))?;
@@ -546,6 +614,18 @@ const WORDS: &[VisionWord] = &[
     }),
     w("streamImageBufferSize", "( -- n )", "the frames in the current stream", |c, s| {
         c.push_int(s.stream.len() as i64);
+        Ok(())
+    }),
+    w("activateSensorStreaming", "( -- )", "start recording the focused camera's frames and poses into the stream", start_recording),
+    w("deactivateSensorStreaming", "( -- )", "stop recording: drain the feed once more and finish", stop_recording),
+    w("lf.recordStats", "( -- kept dropped )", "frames kept and dropped (for any reason) by the last recording", |c, s| {
+        let r = match (&s.recorder, &s.record_stats) {
+            (Some(r), _) => r.stats,
+            (None, Some(st)) => *st,
+            (None, None) => return Err(c.error("nothing has been recorded yet")),
+        };
+        c.push_int(r.kept as i64);
+        c.push_int(r.dropped() as i64);
         Ok(())
     }),
     w("lf.saveStream", "( \"dir\" -- )", "write the stream as a folder (index and PNG frames); the folder must be new or empty", save_stream),

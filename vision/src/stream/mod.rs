@@ -3,8 +3,10 @@
 //! (in `format`) the on-disk folder of a JSON index and PNG frames.
 
 mod format;
+mod recorder;
 
 pub use format::{LoadOptions, Loaded, Problem};
+pub use recorder::{CameraFeed, FeedBatch, FeedImage, RecordStats, Recorder};
 
 use crate::camera::{CameraModel, Iso3};
 use crate::color::rgb_to_ycc;
