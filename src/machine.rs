@@ -3,17 +3,24 @@
 //! Back sources.
 
 use back_lang::{core_builtins, Builtins, Error, Registry, Vm};
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
-/// The builtin table of this binary: the core words, the robot packs and the vision pack
-/// (relative paths of the vision words resolve against the working directory).
+/// The process's vision pack: one state that every machine's vision words share and that robot
+/// sessions attach their cameras to (relative paths resolve against the working directory).
+pub fn vision() -> &'static back_vision::VisionPack {
+    static VISION: OnceLock<back_vision::VisionPack> = OnceLock::new();
+    VISION.get_or_init(|| {
+        back_vision::VisionPack::new(back_vision::VisionConfig {
+            data_dir: std::env::current_dir().unwrap_or_else(|_| ".".into()),
+            ..back_vision::VisionConfig::default()
+        })
+    })
+}
+
+/// The builtin table of this binary: the core words, the robot packs and the vision pack.
 pub fn builtins() -> Arc<Builtins> {
     let mut r = Registry::new();
-    let vision = back_vision::VisionPack::new(back_vision::VisionConfig {
-        data_dir: std::env::current_dir().unwrap_or_else(|_| ".".into()),
-        ..back_vision::VisionConfig::default()
-    });
-    let installed = back_robots::words::install_all(&mut r).and_then(|()| r.install("vision", &vision));
+    let installed = back_robots::words::install_all(&mut r).and_then(|()| r.install("vision", vision()));
     match installed.and_then(|()| r.finish()) {
         Ok(b) => b,
         // The packs' names are distinct (a test of back-robots installs them all); if that ever

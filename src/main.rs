@@ -7,6 +7,7 @@ mod repl;
 mod robots;
 mod run;
 mod test_runner;
+mod vision_bridge;
 
 fn main() {
     let code = match cli::parse(std::env::args().skip(1).collect()) {

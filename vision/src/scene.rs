@@ -114,7 +114,7 @@ pub enum Shape {
 /// One of the objects of §17.3.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObjectKind {
-    pub name: &'static str,
+    pub name: String,
     pub shape: Shape,
     pub height: f64,
     pub rgb: [f64; 3],
@@ -127,7 +127,13 @@ fn centred_box(sx: f64, sy: f64) -> Shape {
 
 /// The ten objects of §17.3 (Table 5.1's heights), in the table's order.
 pub fn object_kinds() -> Vec<ObjectKind> {
-    let o = |name, shape, h: f64, rgb: [f64; 3], textured| ObjectKind { name, shape, height: h, rgb, textured };
+    let o = |name: &str, shape, h: f64, rgb: [f64; 3], textured| ObjectKind {
+        name: name.into(),
+        shape,
+        height: h,
+        rgb,
+        textured,
+    };
     vec![
         o("banana", centred_box(0.12, 0.03), 0.036, [225.0, 200.0, 40.0], true),
         o("clampL", centred_box(0.09, 0.035), 0.035, [40.0, 60.0, 160.0], true),
@@ -340,6 +346,12 @@ pub fn gripper_mask(cam: &CameraModel) -> Result<Mask> {
 impl SceneSpec {
     /// A preset: `flat` (the table alone), `calib` (the same, the calibration target), a single
     /// object's name (that object at the origin), or `objects10` (all ten, seeded apart).
+    /// A box of `size` (x, y, height) standing on the table, or a cylinder of diameter size x.
+    pub fn custom_object(name: &str, size: [f64; 3], cylinder: bool, rgb: [f64; 3], textured: bool) -> ObjectKind {
+        let shape = if cylinder { Shape::Cylinder { radius: size[0] / 2.0 } } else { centred_box(size[0], size[1]) };
+        ObjectKind { name: name.into(), shape, height: size[2], rgb, textured }
+    }
+
     pub fn preset(name: &str, seed: u64) -> Result<SceneSpec> {
         let table = Table::MagicPaper;
         match name {

@@ -59,6 +59,8 @@ pub struct RobotSession {
     last: Vec<Option<Tick>>,
     /// The host's interrupt flag (Ctrl-C, or any thread): the next round engages the e-stop.
     interrupt: Arc<AtomicBool>,
+    /// Called after every world step (the `back` binary pumps the vision recorder here).
+    step_hooks: Vec<Box<dyn FnMut()>>,
 }
 
 /// The prelude of a robot kind (robots.md §1), run on each of its machines at start.
@@ -112,6 +114,7 @@ impl RobotSession {
             focus: 0,
             last: (0..n).map(|_| None).collect(),
             interrupt: Arc::new(AtomicBool::new(false)),
+            step_hooks: vec![],
         };
         // Preludes, then each config's `start` program; nothing else moves at start-up.
         for (i, cfg) in configs.iter().enumerate() {
@@ -199,13 +202,21 @@ impl RobotSession {
         self.shared.estop_requested.store(false, Ordering::SeqCst);
     }
 
-    /// One world tick.
+    /// One world tick, then the step hooks.
     pub fn step_world(&mut self) {
         if let Some(w) = &self.world {
             if let Ok(mut w) = w.lock() {
                 w.step();
             }
         }
+        for hook in &mut self.step_hooks {
+            hook();
+        }
+    }
+
+    /// Runs `hook` after every world step.
+    pub fn on_step(&mut self, hook: Box<dyn FnMut()>) {
+        self.step_hooks.push(hook);
     }
 
     /// Paced mode (§2.2): steps the world once if sim time is a tick or more behind `due` (the

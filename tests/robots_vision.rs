@@ -1,0 +1,102 @@
+//! The robot simulator and the vision pack in one program (robots.md §10 test 73): a simulated
+//! Baxter scans the raster scene's textured table and block with its wrist camera (drawn by the
+//! vision renderer), records the frames into a light-field stream, and renders a synthetic
+//! photograph of the table, compared with the scene's true texture, and one at the block's top
+//! (5 cm), where the block's footprint is found (at the table's height its top, out of focus,
+//! lands shifted away from the cameras).
+
+mod common;
+
+use back_vision::grid::GridSpec;
+use back_vision::scene::{GroundTruth, Placed, SceneSpec, Table};
+use common::{scratch, text};
+use std::process::Command;
+
+const PROGRAM: &str = r#"
+"baxter_left_camera" lf.setCamera -0.172 lf.setTableZ
+0.002 0.2 0.2 0.57 0.48 lf.setGrid
+0.55 0.45 0.2163 0 1 0 0 createEEPose assumePose
+activateSensorStreaming 0.02 setGridSize
+( ( xUp waitUntilAtCurrentPosition ) 4 replicateWord yUp waitUntilAtCurrentPosition
+  ( xDown waitUntilAtCurrentPosition ) 4 replicateWord yUp waitUntilAtCurrentPosition ) 2 replicateWord
+deactivateSensorStreaming lf.recordStats
+0 lf.render lf.renderReport "table.png" sceneSaveObservedMapImage
+0.05 lf.render "top.png" sceneSaveObservedMapImage
+"#;
+
+#[test]
+fn a_simulated_arm_scans_the_table_into_a_synthetic_photograph() {
+    let d = scratch("robots_vision");
+    std::fs::write(d.join("scan.back"), PROGRAM).expect("program");
+    let scene = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/scenes/raster.toml");
+    let o = Command::new(env!("CARGO_BIN_EXE_back"))
+        .args(["--robot", "baxter_left", "--scene"])
+        .arg(&scene)
+        .args(["--fast", "scan.back", "--stack"])
+        .current_dir(&d)
+        .output()
+        .expect("back runs");
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let st: Vec<i64> = text(&o.stdout).lines().map(|l| l.parse().expect("an Int")).collect();
+    let (kept, dropped, used, skipped, rays) = (st[0], st[1], st[2], st[3], st[4]);
+    assert!(kept >= 20 && dropped == 0, "{st:?}");
+    assert_eq!((used, skipped), (kept, 0));
+    assert!(rays > 500_000, "{rays}");
+
+    // The truth, in the vision frame (table at Z = 0): the block's footprint and the texture.
+    let block = SceneSpec::custom_object("block", [0.04, 0.04, 0.05], false, [200.0, 40.0, 40.0], true);
+    let spec = SceneSpec {
+        table: Table::MagicPaper,
+        objects: vec![Placed { kind: block, x: 0.57, y: 0.48, theta: 0.0 }],
+        seed: 1,
+    };
+    let grid = GridSpec::from_extent(0.002, [0.2, 0.2], [0.57, 0.48, 0.0], 1, u64::MAX).expect("grid");
+    let truth = GroundTruth::at_grid(&spec, &grid);
+    let photo = image::open(d.join("table.png")).expect("the photograph").to_rgb8();
+    assert_eq!(photo.dimensions(), (grid.nx, grid.ny));
+    let (mut se, mut n) = (0.0, 0.0);
+    let top = image::open(d.join("top.png")).expect("the photograph of the block's top").to_rgb8();
+    let (mut red_cols, mut red_rows) = (vec![0u32; grid.nx as usize], vec![0u32; grid.ny as usize]);
+    for j in 0..grid.ny {
+        for i in 0..grid.nx {
+            let px = photo.get_pixel(i, grid.ny - 1 - j).0;
+            let k = grid.index(i, j);
+            let t = top.get_pixel(i, grid.ny - 1 - j).0;
+            let is_red = t[0] > 150 && t[1] < 90 && t[2] < 90;
+            if is_red {
+                red_cols[i as usize] += 1;
+                red_rows[j as usize] += 1;
+            }
+            // PSNR outside the block (1 cm off its edges), where the photograph was observed.
+            let (x, y) = grid.cell_centre(i, j);
+            let near_block = (x - 0.0).abs() < 0.03 && (y - 0.0).abs() < 0.03;
+            if truth.label[k] == 0 && !near_block && px != [0, 0, 0] {
+                for (p, a) in px.iter().zip(truth.albedo[k]) {
+                    se += (f64::from(*p) - f64::from(a)).powi(2);
+                    n += 1.0;
+                }
+            }
+        }
+    }
+    let psnr = 10.0 * (255.0f64.powi(2) / (se / n)).log10();
+    assert!(n > 3.0 * 5000.0, "{n}");
+    eprintln!("PSNR {psnr:.1} dB outside the block");
+    assert!(psnr >= 25.0, "PSNR {psnr:.1} dB outside the block");
+    // The red footprint is the block's: x, y in [−0.02, 0.02] around the grid centre, ± 3 mm.
+    // (Columns and rows where at least half the block's 20 cells are red; the table's texture
+    // has a few reddish cells of its own.)
+    let span = |counts: &[u32]| {
+        let on: Vec<u32> = (0..counts.len() as u32).filter(|&k| counts[k as usize] >= 10).collect();
+        (*on.first().expect("a red block"), *on.last().expect("a red block"))
+    };
+    let ((c0, c1), (r0, r1)) = (span(&red_cols), span(&red_rows));
+    let red = (c0, c1, r0, r1);
+    let (x0, _) = grid.cell_centre(c0, 0);
+    let (x1, _) = grid.cell_centre(c1, 0);
+    let (_, y0) = grid.cell_centre(0, r0);
+    let (_, y1) = grid.cell_centre(0, r1);
+    eprintln!("footprint x {x0:.3} … {x1:.3}, y {y0:.3} … {y1:.3}");
+    for (got, want) in [(x0, -0.02), (x1, 0.02), (y0, -0.02), (y1, 0.02)] {
+        assert!((got - want).abs() <= 0.003 + 0.001, "footprint edge {got:.4} vs {want} ({red:?})");
+    }
+}
