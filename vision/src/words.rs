@@ -6,7 +6,7 @@
 use crate::camera::{CameraModel, FocalSurface};
 use crate::discrepancy::{discrepancy, resample, Discrepancy, DiscrepancyMode, DiscrepancySettings};
 use crate::error::VisionError;
-use crate::grid::{CellStats, GridSpec, StatsMap, SumsMap, DEFAULT_MEMORY_LIMIT};
+use crate::grid::{CellStats, GridSpec, MapFile, StatsMap, SumsMap, DEFAULT_MEMORY_LIMIT};
 use crate::image_out::{
     counts_image, density_image, depth_image, depth_raw_image, mean_image, save_png, variance_image,
 };
@@ -59,6 +59,11 @@ pub struct VisionState {
     focused_feed: Option<String>,
     recorder: Option<Recorder>,
     record_stats: Option<RecordStats>,
+    /// The frame cursor of the Ein stream words.
+    cursor: usize,
+    /// Ein's depth stack (copies of the observed map) and its register.
+    depth_stack: Vec<SumsMap>,
+    register: Option<Observed>,
 }
 
 impl VisionState {
@@ -83,6 +88,9 @@ impl VisionState {
             focused_feed: None,
             recorder: None,
             record_stats: None,
+            cursor: 0,
+            depth_stack: vec![],
+            register: None,
         }
     }
 
@@ -530,6 +538,172 @@ fn set_std_dev(ctx: &mut Ctx, s: &mut VisionState, channel: usize) -> Result<(),
     Ok(())
 }
 
+/// A pose as the language's pose value (px py pz qx qy qz qw).
+fn pose_value(t: &crate::camera::Iso3) -> Value {
+    let v = t.translation.vector;
+    let q = t.rotation.quaternion();
+    Value::EePose(std::rc::Rc::new([v.x, v.y, v.z, q.i, q.j, q.k, q.w]))
+}
+
+/// The frame at index `i` (an Int in range), without popping it.
+fn frame_index(ctx: &mut Ctx, s: &VisionState) -> Result<usize, RuntimeError> {
+    let i = ctx.check(1, "an integer", |a| a[0].as_int())?;
+    if i < 0 || i as usize >= s.stream.len() {
+        return Err(fail(
+            ctx,
+            VisionError::InvalidArgument(format!("frame {i} is not in the stream of {} frames", s.stream.len())),
+        ));
+    }
+    Ok(i as usize)
+}
+
+/// A grid of `cell` and nx × ny cells (forced odd) at `anchor`.
+fn init_grid(
+    ctx: &mut Ctx,
+    s: &mut VisionState,
+    cell: f64,
+    nx: i64,
+    ny: i64,
+    anchor: crate::camera::Iso3,
+) -> Result<(), RuntimeError> {
+    if nx < 1 || ny < 1 {
+        return Err(fail(ctx, VisionError::InvalidArgument(format!("a grid of {nx} × {ny} cells"))));
+    }
+    let odd = |n: i64| if n % 2 == 0 { n as u64 + 1 } else { n as u64 };
+    let grid =
+        GridSpec::new(cell, odd(nx), odd(ny), anchor, s.workers(), s.config.memory_limit).map_err(|e| fail(ctx, e))?;
+    s.grid = grid;
+    s.clear_scene();
+    Ok(())
+}
+
+fn anchor_at(x: f64, y: f64, z: f64, yaw: f64) -> crate::camera::Iso3 {
+    crate::camera::Iso3::from_parts(
+        nalgebra::Translation3::new(x, y, z),
+        nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), yaw),
+    )
+}
+
+fn scene_init_dimensions(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let (cell, nx, ny) =
+        ctx.check(3, "a number and two integers", |a| Some((a[0].as_f64()?, a[1].as_int()?, a[2].as_int()?)))?;
+    init_grid(ctx, s, cell, nx, ny, anchor_at(0.0, 0.0, s.table_z, 0.0))?;
+    ctx.drop_args(3);
+    Ok(())
+}
+
+fn scene_init_from_ee_pose(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let (cell, nx, ny, p) = ctx.check(4, "a number, two integers and a pose", |a| match &a[3] {
+        Value::EePose(p) => Some((a[0].as_f64()?, a[1].as_int()?, a[2].as_int()?, **p)),
+        _ => None,
+    })?;
+    if !p.iter().all(|v| v.is_finite()) {
+        return Err(fail(ctx, VisionError::InvalidArgument("the pose is not finite".into())));
+    }
+    // Only the yaw relative to the crane orientation (0, 1, 0, 0) is kept.
+    let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(p[6], p[3], p[4], p[5]));
+    let crane = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(0.0, 0.0, 1.0, 0.0));
+    let rel = q * crane.inverse();
+    let x_axis = rel * nalgebra::Vector3::x();
+    let yaw = x_axis.y.atan2(x_axis.x);
+    init_grid(ctx, s, cell, nx, ny, anchor_at(p[0], p[1], s.table_z, yaw))?;
+    ctx.drop_args(4);
+    Ok(())
+}
+
+fn camera_depth_render(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let (stride, z) = ctx.check(2, "an integer and a number", |a| Some((a[0].as_int()?, a[1].as_f64()?)))?;
+    if stride < 1 {
+        return Err(fail(ctx, VisionError::InvalidArgument(format!("the stride must be at least 1, not {stride}"))));
+    }
+    let settings = RenderSettings { stride: stride as usize, ..s.render.clone() };
+    let mut map = match &s.observed {
+        Observed::Sums(m) => m.clone(),
+        Observed::Stats(_) => SumsMap::new(s.grid.clone()),
+    };
+    let report = crate::render::render_into(&mut map, &s.stream, FocalSurface::CameraDepth(z), &settings, &NoProgress)
+        .map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(2);
+    warn(ctx, &report.warnings);
+    s.observed = Observed::Sums(map);
+    s.report = Some(report);
+    Ok(())
+}
+
+fn push_onto_depth_stack(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    match &s.observed {
+        Observed::Sums(m) if m.height.is_some() => {
+            s.depth_stack.push(m.clone());
+            Ok(())
+        }
+        _ => Err(ctx.error("the observed map is not a render of one plane (lf.render first)")),
+    }
+}
+
+/// The stack's planes by ascending height.
+fn stack_registers(ctx: &Ctx, s: &VisionState) -> Result<crate::sweep::DepthRegisters, RuntimeError> {
+    if s.depth_stack.is_empty() {
+        return Err(ctx.error("the depth stack is empty (scenePushOntoDepthStack first)"));
+    }
+    let mut planes: Vec<(f64, &SumsMap)> =
+        s.depth_stack.iter().map(|m| (m.height.as_ref().map_or(0.0, |h| f64::from(h[0])), m)).collect();
+    planes.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut r = crate::sweep::DepthRegisters::new(&s.grid, s.depth).map_err(|e| fail(ctx, e))?;
+    for (h, m) in planes {
+        r.fold(h, m).map_err(|e| fail(ctx, e))?;
+    }
+    Ok(r)
+}
+
+/// `maps/<name>.lfmap` under the data folder, for a plain name.
+fn map_path(ctx: &mut Ctx, s: &VisionState) -> Result<PathBuf, RuntimeError> {
+    let name = ctx.check(1, "a string", |a| match &a[0] {
+        Value::Str(x) => Some(x.to_string()),
+        _ => None,
+    })?;
+    if name.is_empty() || name.contains(['/', '\\']) || name == ".." {
+        return Err(fail(ctx, VisionError::InvalidArgument(format!("a map name is a plain name, not {name:?}"))));
+    }
+    Ok(s.path(&format!("maps/{name}.lfmap")))
+}
+
+fn save_map(ctx: &mut Ctx, s: &mut VisionState, background: bool) -> Result<(), RuntimeError> {
+    let path = map_path(ctx, s)?;
+    let file = if background {
+        let bg = s.background.clone().ok_or_else(|| ctx.error("there is no background to save"))?;
+        MapFile::Stats(bg)
+    } else {
+        match &s.observed {
+            Observed::Sums(m) => MapFile::Sums(m.clone()),
+            Observed::Stats(m) => MapFile::Stats(m.clone()),
+        }
+    };
+    file.save(&path).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(1);
+    Ok(())
+}
+
+fn load_map(ctx: &mut Ctx, s: &mut VisionState, background: bool) -> Result<(), RuntimeError> {
+    let path = map_path(ctx, s)?;
+    let file = MapFile::load(&path, s.depth.sigma2_min).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(1);
+    if background {
+        s.background = Some(match file {
+            MapFile::Sums(m) => StatsMap::from_sums(&m, s.depth.sigma2_min),
+            MapFile::Stats(m) => m,
+        });
+    } else {
+        // The observed map brings its grid with it.
+        s.grid = file.grid().clone();
+        s.clear_scene();
+        s.observed = match file {
+            MapFile::Sums(m) => Observed::Sums(m),
+            MapFile::Stats(m) => Observed::Stats(m),
+        };
+    }
+    Ok(())
+}
+
 fn start_recording(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
     if s.recorder.is_some() {
         return Err(ctx.error("already recording (deactivateSensorStreaming first)"));
@@ -628,6 +802,32 @@ const WORDS: &[VisionWord] = &[
         c.push_int(r.dropped() as i64);
         Ok(())
     }),
+    w("streamImageBufferCurrentIdx", "( -- i )", "the frame cursor", |c, s| {
+        c.push_int(s.cursor as i64);
+        Ok(())
+    }),
+    w("streamSetImageBufferCurrentIdx", "( i -- )", "move the frame cursor to frame i", |c, s| {
+        let i = frame_index(c, s)?;
+        c.drop_args(1);
+        s.cursor = i;
+        Ok(())
+    }),
+    w("streamPoseForCurrentImage", "( -- pose )", "the EE pose of the cursor frame (the camera pose less the hand offset if none was stored)", |c, s| {
+        let f = s.stream.frames.get(s.cursor).ok_or_else(|| c.error("the cursor is past the stream's frames"))?;
+        let ee = match f.ee_pose {
+            Some(p) => p,
+            None => f.pose * s.stream.cameras.get(&f.camera).map_or(crate::camera::Iso3::identity(), |cam| cam.hand_offset.inverse()),
+        };
+        c.push(pose_value(&ee));
+        Ok(())
+    }),
+    w("lf.framePose", "( i -- pose )", "the camera pose T_BC of frame i", |c, s| {
+        let i = frame_index(c, s)?;
+        let p = pose_value(&s.stream.frames[i].pose);
+        c.drop_args(1);
+        c.push(p);
+        Ok(())
+    }),
     w("lf.saveStream", "( \"dir\" -- )", "write the stream as a folder (index and PNG frames); the folder must be new or empty", save_stream),
     w("lf.loadStream", "( \"dir\" -- nGood nBad )", "replace the stream by the one in a folder; frames loaded and problems (each printed)", |c, s| load_stream(c, s, false)),
     w("lf.appendStream", "( \"dir\" -- nGood nBad )", "add the frames of a stream folder to the current stream", |c, s| load_stream(c, s, true)),
@@ -690,6 +890,56 @@ const WORDS: &[VisionWord] = &[
     w("lf.saveDepth", "( \"file.png\" -- )", "the observed heights through the colormap over the sweep's range", save_depth),
     w("lf.saveDepthRaw", "( \"file.png\" -- )", "the observed heights as 16-bit grey, 0.1 mm steps (65535 unknown)", save_depth_raw),
     w("lf.saveCounts", "( \"file.png\" -- )", "the observed rays per cell through the colormap (log scale)", save_counts),
+    w("sceneInitDimensions", "( cell nx ny -- )", "grid of nx × ny cells (made odd) anchored at (0, 0, table z); clears the scene", scene_init_dimensions),
+    w("sceneInit", "( -- )", "the grid of 901 × 901 cells of 2.5 mm at (0, 0, table z)", |c, s| {
+        init_grid(c, s, 0.0025, 901, 901, anchor_at(0.0, 0.0, s.table_z, 0.0))
+    }),
+    w("sceneInitFromEePoseScaleDimensions", "( cell nx ny pose -- )", "grid anchored under an EE pose (its x, y and yaw; z = table z)", scene_init_from_ee_pose),
+    w("sceneUpdateObservedFromStreamBufferAtZNoRecalcAll", "( stride z -- )", "add a render at camera depth z (Ein's plane) of every stride-th frame to the observed map", camera_depth_render),
+    w("scenePushOntoDepthStack", "( -- )", "push a copy of the observed map (one plane's render) onto the depth stack", push_onto_depth_stack),
+    w("sceneClearDepthStack", "( -- )", "empty the depth stack", |_, s| {
+        s.depth_stack.clear();
+        Ok(())
+    }),
+    w("scenePushDepthStackSize", "( -- n )", "planes on the depth stack", |c, s| {
+        c.push_int(s.depth_stack.len() as i64);
+        Ok(())
+    }),
+    w("sceneRecallDepthStackIndex", "( i -- )", "observed := plane i of the depth stack", |c, s| {
+        let i = c.check(1, "an integer", |a| a[0].as_int())?;
+        let m = usize::try_from(i).ok().and_then(|i| s.depth_stack.get(i)).cloned();
+        let m = m.ok_or_else(|| fail(c, VisionError::InvalidArgument(format!("plane {i} is not on the stack of {}", s.depth_stack.len()))))?;
+        c.drop_args(1);
+        s.observed = Observed::Sums(m);
+        Ok(())
+    }),
+    w("sceneInitRegisterMax", "( -- )", "reset the depth register", |_, s| {
+        s.register = None;
+        Ok(())
+    }),
+    w("sceneInitRegisterZero", "( -- )", "reset the depth register", |_, s| {
+        s.register = None;
+        Ok(())
+    }),
+    w("sceneMinDepthStackIntoRegister", "( -- )", "register := the ML depth over the stack's planes", |c, s| {
+        let r = stack_registers(c, s)?;
+        s.register = Some(Observed::Sums(r.ml()));
+        Ok(())
+    }),
+    w("sceneMarginalizeDepthStackIntoRegister", "( -- )", "register := the marginal depth over the stack's planes", |c, s| {
+        let r = stack_registers(c, s)?;
+        s.register = Some(Observed::Stats(r.marginal()));
+        Ok(())
+    }),
+    w("sceneRecallFromRegister", "( -- )", "observed := the depth register", |c, s| {
+        let r = s.register.clone().ok_or_else(|| c.error("the depth register is empty"))?;
+        s.observed = r;
+        Ok(())
+    }),
+    w("sceneSaveBackgroundMap", "( \"name\" -- )", "write the background to maps/<name>.lfmap", |c, s| save_map(c, s, true)),
+    w("sceneLoadBackgroundMap", "( \"name\" -- )", "background := maps/<name>.lfmap", |c, s| load_map(c, s, true)),
+    w("sceneSaveObservedMap", "( \"name\" -- )", "write the observed map to maps/<name>.lfmap", |c, s| save_map(c, s, false)),
+    w("sceneLoadObservedMap", "( \"name\" -- )", "observed := maps/<name>.lfmap (its grid becomes the grid)", |c, s| load_map(c, s, false)),
     w("sceneSetBackgroundFromObserved", "( -- )", "background := the observed map (the empty scene)", set_background),
     w("sceneSetDiscrepancyModePoint", "( -- )", "change test: naive Bayes over the channels", |_, s| {
         s.change.mode = DiscrepancyMode::Point;
@@ -728,4 +978,8 @@ const RECIPES: &str = "
 ( sceneComposePredictedMap sceneUpdateDiscrepancy )
 \"( -- ) compose the predicted map and compute the discrepancy\" \"tableUpdateMaps\" define
 ( 0 lf.render ) \"( -- ) render the table plane from the stream\" \"tableReconstructFromStream\" define
+( sceneMinDepthStackIntoRegister sceneRecallFromRegister )
+\"( -- ) observed := the ML depth over the depth stack\" \"tableReconstructMaxLikelihoodFromStack\" define
+( sceneMarginalizeDepthStackIntoRegister sceneRecallFromRegister )
+\"( -- ) observed := the marginal depth over the depth stack\" \"tableReconstructMarginalsFromStack\" define
 ";

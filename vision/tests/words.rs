@@ -146,3 +146,44 @@ fn streams_save_load_and_append_through_the_words() {
     let e = run(&mut vm, "\"nowhere\" lf.loadStream").unwrap();
     assert!(e.contains("`lf.loadStream`") && e.contains("stream.json"), "{e}");
 }
+
+#[test]
+fn ein_style_grids_stacks_registers_cursors_and_map_files() {
+    let d = scratch("ein");
+    let (mut vm, _) = machine(&d);
+    // §23 test 8: nx = 100 gives 101 (the grid's centre cell is then 50).
+    let program = "\"ci_wrist\" lf.setCamera 200 sceneSetAngularApertureRows 320 sceneSetAngularApertureCols
+        \"clampS\" \"spiral 48\" 7 lf.synthStream pop
+        0.002 100 100 sceneInitDimensions
+        0 lf.render scenePushOntoDepthStack 0.02 lf.render scenePushOntoDepthStack
+        0.01 lf.render scenePushOntoDepthStack scenePushDepthStackSize
+        tableReconstructMaxLikelihoodFromStack 0 0 lf.heightAt 0.08 0.08 lf.heightAt
+        tableReconstructMarginalsFromStack 0 0 lf.heightAt
+        1 sceneRecallDepthStackIndex 0.08 0.08 lf.heightAt
+        \"obs\" sceneSaveObservedMap sceneClearObservedMap \"obs\" sceneLoadObservedMap 0.08 0.08 lf.heightAt
+        5 streamSetImageBufferCurrentIdx streamImageBufferCurrentIdx streamPoseForCurrentImage eePosePZ
+        5 lf.framePose eePosePZ";
+    assert_eq!(run(&mut vm, program), None);
+    let st = stack(&vm);
+    assert_eq!(st[0], "3", "{st:?}");
+    assert_eq!(&st[1..3], ["0.02", "0.0"], "ML over the stack: the clamp's top, the table");
+    let marginal: f64 = st[3].parse().unwrap();
+    assert!(marginal > 0.0 && marginal <= 0.02, "{st:?}");
+    assert_eq!(st[4], "0.02", "plane 1 of the stack is the 0.02 render");
+    assert_eq!(st[5], "0.02", "the map file brings the heights back");
+    assert_eq!(st[6], "5");
+    let ee_z: f64 = st[7].parse().unwrap();
+    assert!((ee_z - 0.3883).abs() < 0.003, "the scan's EE height, with encoder noise: {ee_z}");
+    let camera_z: f64 = st[8].parse().unwrap();
+    assert!((camera_z - (0.3883 - 0.01589)).abs() < 1e-3, "{camera_z}");
+    assert!(d.join("maps/obs.lfmap").is_file());
+    vm.clear_stacks();
+    let e = run(&mut vm, "99 streamSetImageBufferCurrentIdx").unwrap();
+    assert!(e.contains("frame 99 is not in the stream of 48 frames"), "{e}");
+    vm.clear_stacks();
+    let e = run(&mut vm, "\"../x\" sceneLoadObservedMap").unwrap();
+    assert!(e.contains("plain name"), "{e}");
+    vm.clear_stacks();
+    let e = run(&mut vm, "\"missing\" sceneLoadBackgroundMap").unwrap();
+    assert!(e.contains("`sceneLoadBackgroundMap`") && e.contains("missing.lfmap"), "{e}");
+}

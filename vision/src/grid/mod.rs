@@ -1,6 +1,10 @@
 //! The map grid and its accumulators (vision.md §6): `GridSpec` (odd sizes, anchored in the base
 //! frame, checked against the limits before any allocation), `SumsMap` (exact integer sums per
-//! cell) and the cell statistics computed from them on demand.
+//! cell), the cell statistics computed from them on demand, and (in `file`) map files.
+
+mod file;
+
+pub use file::MapFile;
 
 use crate::camera::Iso3;
 use crate::error::{finite, Result, VisionError};
