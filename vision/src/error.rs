@@ -44,6 +44,16 @@ pub enum VisionError {
     /// A strict load met problems.
     #[error("the stream has problems: {}", problems.join("; "))]
     StreamInvalid { problems: Vec<String> },
+    #[error("no model named `{name}`")]
+    UnknownModel { name: String },
+    #[error("no class is focused (lf.setFocusedClass first)")]
+    NoFocusedClass,
+    /// A capture found no discrepant cell.
+    #[error("no cell is discrepant: nothing to capture")]
+    NoDiscrepancy,
+    /// Models and scenes must share one cell size.
+    #[error("the model's cells are {model} m, the scene's {scene} m")]
+    ModelCellSizeMismatch { model: f64, scene: f64 },
     /// A frame names a camera the stream does not define.
     #[error("frame {index} names camera `{camera}`, which the stream does not define")]
     UnknownCamera { index: usize, camera: String },

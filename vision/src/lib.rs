@@ -8,6 +8,7 @@ pub mod discrepancy;
 pub mod error;
 pub mod grid;
 pub mod image_out;
+pub mod model;
 pub mod render;
 pub mod scene;
 pub mod stream;

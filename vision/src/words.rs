@@ -10,6 +10,7 @@ use crate::grid::{CellStats, GridSpec, MapFile, StatsMap, SumsMap, DEFAULT_MEMOR
 use crate::image_out::{
     counts_image, density_image, depth_image, depth_raw_image, mean_image, save_png, variance_image,
 };
+use crate::model::{capture, localize, score as model_score, wrap, Located, ModelSettings, ObjectModel};
 use crate::render::{render, NoProgress, RenderReport, RenderSettings};
 use crate::scene::{Quality, ScanSpec, SceneSpec};
 use crate::stream::{CameraFeed, LoadOptions, RecordStats, Recorder, Stream};
@@ -64,6 +65,9 @@ pub struct VisionState {
     /// Ein's depth stack (copies of the observed map) and its register.
     depth_stack: Vec<SumsMap>,
     register: Option<Observed>,
+    models: Vec<ObjectModel>,
+    focused_class: Option<String>,
+    model_settings: ModelSettings,
 }
 
 impl VisionState {
@@ -91,7 +95,22 @@ impl VisionState {
             cursor: 0,
             depth_stack: vec![],
             register: None,
+            models: vec![],
+            focused_class: None,
+            model_settings: ModelSettings::default(),
         }
+    }
+
+    /// The model settings with the shared thresholds.
+    fn model_settings(&self) -> ModelSettings {
+        ModelSettings { min_count: self.depth.min_count, sigma2_min: self.depth.sigma2_min, ..self.model_settings }
+    }
+
+    /// A map-frame pose (x, y, θ) in the base frame.
+    fn to_base(&self, l: &Located) -> (f64, f64, f64) {
+        let p = self.grid.anchor * nalgebra::Point3::new(l.x, l.y, 0.0);
+        let yaw = self.grid.anchor.rotation.euler_angles().2;
+        (p.x, p.y, wrap(l.theta + yaw))
     }
 
     /// Moves whatever the recording feed has produced into the stream.
@@ -655,6 +674,96 @@ fn stack_registers(ctx: &Ctx, s: &VisionState) -> Result<crate::sweep::DepthRegi
     Ok(r)
 }
 
+/// The observed, predicted and density maps a capture or a search needs.
+fn scene_maps(ctx: &Ctx, s: &VisionState) -> Result<(StatsMap, StatsMap, Vec<f64>), RuntimeError> {
+    let d = last_discrepancy(ctx, s)?;
+    let predicted =
+        s.predicted.clone().ok_or_else(|| ctx.error("there is no predicted map (use sceneComposePredictedMap)"))?;
+    Ok((s.observed_stats(), predicted, d.density.clone()))
+}
+
+fn capture_named(ctx: &mut Ctx, s: &mut VisionState, name: String, tau: f64) -> Result<(), RuntimeError> {
+    let (observed, predicted, density) = scene_maps(ctx, s)?;
+    let settings = ModelSettings { support_threshold: tau, ..s.model_settings() };
+    let model = capture(&name, &observed, &predicted, &density, &settings).map_err(|e| fail(ctx, e))?;
+    s.models.retain(|m| m.name != name);
+    s.models.push(model);
+    Ok(())
+}
+
+/// `label`, or `label#k` for the next configuration of a label already captured.
+fn next_configuration(s: &VisionState, label: &str) -> String {
+    let taken = |n: &str| s.models.iter().any(|m| m.name == n);
+    if !taken(label) {
+        return label.to_string();
+    }
+    (2..).map(|k| format!("{label}#{k}")).find(|n| !taken(n)).unwrap_or_else(|| label.to_string())
+}
+
+fn model_named<'a>(ctx: &Ctx, s: &'a VisionState, name: &str) -> Result<&'a ObjectModel, RuntimeError> {
+    s.models
+        .iter()
+        .find(|m| m.name == name)
+        .ok_or_else(|| fail(ctx, VisionError::UnknownModel { name: name.to_string() }))
+}
+
+fn localize_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let name = ctx.check(1, "a string", |a| match &a[0] {
+        Value::Str(x) => Some(x.to_string()),
+        _ => None,
+    })?;
+    let m = model_named(ctx, s, &name)?.clone();
+    let (observed, predicted, density) = scene_maps(ctx, s)?;
+    let l = localize(&m, &observed, &predicted, &density, &s.model_settings(), &s.change).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(1);
+    let (x, y, t) = if l.score == f64::NEG_INFINITY { (0.0, 0.0, 0.0) } else { s.to_base(&l) };
+    for v in [x, y, t, l.score] {
+        ctx.push_double(v);
+    }
+    Ok(())
+}
+
+fn classify_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    if s.models.is_empty() {
+        return Err(fail(ctx, VisionError::UnknownModel { name: "(no model is loaded)".into() }));
+    }
+    let (observed, predicted, density) = scene_maps(ctx, s)?;
+    let settings = s.model_settings();
+    let mut best: Option<(String, Located)> = None;
+    let mut models = s.models.clone();
+    models.sort_by(|a, b| a.name.cmp(&b.name));
+    for m in &models {
+        let l = localize(m, &observed, &predicted, &density, &settings, &s.change).map_err(|e| fail(ctx, e))?;
+        if best.as_ref().is_none_or(|(_, b)| l.score > b.score) {
+            best = Some((m.name.clone(), l));
+        }
+    }
+    let Some((name, l)) = best else { return Ok(()) };
+    let (x, y, t) = if l.score == f64::NEG_INFINITY { (0.0, 0.0, 0.0) } else { s.to_base(&l) };
+    ctx.push(Value::str(name));
+    for v in [x, y, t, l.score] {
+        ctx.push_double(v);
+    }
+    Ok(())
+}
+
+fn score_at_pose(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let [x, y, theta] = ctx.check(3, "three numbers", |a| Some([a[0].as_f64()?, a[1].as_f64()?, a[2].as_f64()?]))?;
+    for (what, v) in [("x", x), ("y", y), ("theta", theta)] {
+        finite(ctx, what, v)?;
+    }
+    let class = s.focused_class.clone().ok_or_else(|| fail(ctx, VisionError::NoFocusedClass))?;
+    let m = model_named(ctx, s, &class)?.clone();
+    let (observed, predicted, _) = scene_maps(ctx, s)?;
+    // Base frame → map frame.
+    let p = s.grid.anchor.inverse() * nalgebra::Point3::new(x, y, s.table_z);
+    let yaw = s.grid.anchor.rotation.euler_angles().2;
+    let v = model_score(&m, &observed, &predicted, [p.x, p.y, theta - yaw], &s.model_settings(), &s.change);
+    ctx.drop_args(3);
+    ctx.push_double(v);
+    Ok(())
+}
+
 /// `maps/<name>.lfmap` under the data folder, for a plain name.
 fn map_path(ctx: &mut Ctx, s: &VisionState) -> Result<PathBuf, RuntimeError> {
     let name = ctx.check(1, "a string", |a| match &a[0] {
@@ -936,6 +1045,60 @@ const WORDS: &[VisionWord] = &[
         s.observed = r;
         Ok(())
     }),
+    w("sceneSetScoreThresh", "( t -- )", "τ_s: the discrepancy density a model's support needs (default 0.5)", |c, s| {
+        let t = c.check(1, "a number", |a| a[0].as_f64())?;
+        finite(c, "the support threshold", t)?;
+        c.drop_args(1);
+        s.model_settings.support_threshold = t;
+        Ok(())
+    }),
+    w("lf.setFocusedClass", "( \"label\" -- )", "the class the Ein class words use", |c, s| {
+        let l = c.check(1, "a string", |a| match &a[0] {
+            Value::Str(x) => Some(x.to_string()),
+            _ => None,
+        })?;
+        c.drop_args(1);
+        s.focused_class = Some(l);
+        Ok(())
+    }),
+    w("lf.captureModel", "( \"name\" -- )", "capture the discrepant crop (D > τ_s) as the model `name` (label#k for a further configuration)", |c, s| {
+        let name = c.check(1, "a string", |a| match &a[0] {
+            Value::Str(x) => Some(x.to_string()),
+            _ => None,
+        })?;
+        let tau = s.model_settings.support_threshold;
+        capture_named(c, s, name, tau)?;
+        c.drop_args(1);
+        Ok(())
+    }),
+    w("sceneGrabDiscrepantCropAsClass", "( t -- )", "capture the crop with D > t as the focused class (its next configuration if it has one)", |c, s| {
+        let t = c.check(1, "a number", |a| a[0].as_f64())?;
+        finite(c, "the threshold", t)?;
+        let class = s.focused_class.clone().ok_or_else(|| fail(c, VisionError::NoFocusedClass))?;
+        let name = next_configuration(s, &class);
+        capture_named(c, s, name, t)?;
+        c.drop_args(1);
+        Ok(())
+    }),
+    w("lf.modelCount", "( -- n )", "the models captured or loaded", |c, s| {
+        c.push_int(s.models.len() as i64);
+        Ok(())
+    }),
+    w("lf.setOrientations", "( n -- )", "N_θ: orientations searched (default 37)", |c, s| {
+        s.model_settings.orientations = count(c, "the orientation count", 1, 3600)? as usize;
+        Ok(())
+    }),
+    w("sceneSetDiscrepancySearchDepth", "( D -- )", "candidates scored per model (default 3000)", |c, s| {
+        s.model_settings.search_depth = count(c, "the search depth", 1, 10_000_000)? as usize;
+        Ok(())
+    }),
+    w("sceneSetClassificationMode", "( m -- )", "0 ranks by correlation only, 1 by the log-likelihood score", |c, s| {
+        s.model_settings.classification_mode = count(c, "the classification mode", 0, 1)? as u8;
+        Ok(())
+    }),
+    w("lf.localize", "( \"name\" -- x y theta score )", "the best base-frame pose of a model in the scene ((0, 0, 0, −∞) without candidates)", localize_word),
+    w("lf.classify", "( -- \"name\" x y theta score )", "the model that scores best, and its pose", classify_word),
+    w("sceneScoreObjectAtPose", "( x y theta -- score )", "the score of the focused class's model at a base-frame pose", score_at_pose),
     w("sceneSaveBackgroundMap", "( \"name\" -- )", "write the background to maps/<name>.lfmap", |c, s| save_map(c, s, true)),
     w("sceneLoadBackgroundMap", "( \"name\" -- )", "background := maps/<name>.lfmap", |c, s| load_map(c, s, true)),
     w("sceneSaveObservedMap", "( \"name\" -- )", "write the observed map to maps/<name>.lfmap", |c, s| save_map(c, s, false)),

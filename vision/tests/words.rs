@@ -187,3 +187,39 @@ fn ein_style_grids_stacks_registers_cursors_and_map_files() {
     let e = run(&mut vm, "\"missing\" sceneLoadBackgroundMap").unwrap();
     assert!(e.contains("`sceneLoadBackgroundMap`") && e.contains("missing.lfmap"), "{e}");
 }
+
+#[test]
+fn models_are_captured_localized_classified_and_scored_through_the_words() {
+    // §23 tests 35 (the background-only half) and 46 (what the words push).
+    let d = scratch("models");
+    let (mut vm, _) = machine(&d);
+    let setup = "\"ci_wrist\" lf.setCamera 200 sceneSetAngularApertureRows 320 sceneSetAngularApertureCols
+        \"flat\" \"spiral 48\" 1 lf.synthStream pop 0 lf.render sceneSetBackgroundFromObserved
+        clearStreamBuffers \"clampS\" \"spiral 48\" 2 lf.synthStream pop 0 lf.render tableUpdateMaps
+        \"clampS\" lf.captureModel lf.modelCount
+        clearStreamBuffers \"clampS\" \"spiral 48\" 3 lf.synthStream pop 0 lf.render tableUpdateMaps
+        \"clampS\" lf.localize";
+    assert_eq!(run(&mut vm, setup), None);
+    let st: Vec<Value> = vm.data_stack().to_vec();
+    assert_eq!(st[0].repr(), "1");
+    assert!(st[1..].iter().all(|v| matches!(v, Value::Double(_))), "{st:?}");
+    let n = |v: &Value| v.as_f64().unwrap();
+    assert!(n(&st[1]).abs() < 0.005 && n(&st[2]).abs() < 0.005, "the clamp is where it was captured: {st:?}");
+    assert!(n(&st[4]) > 0.0);
+    vm.clear_stacks();
+    assert_eq!(run(&mut vm, "lf.classify \"clampS\" lf.setFocusedClass 0 0 0 sceneScoreObjectAtPose"), None);
+    let st = stack(&vm);
+    assert_eq!(st[0], "\"clampS\"");
+    assert_eq!(st.len(), 6);
+    vm.clear_stacks();
+    let empty = "clearStreamBuffers \"flat\" \"spiral 48\" 4 lf.synthStream pop 0 lf.render tableUpdateMaps \"clampS\" lf.localize";
+    assert_eq!(run(&mut vm, empty), None);
+    let score = vm.data_stack().last().unwrap().as_f64().unwrap();
+    assert!(score <= 0.0, "nothing to find on the bare table: {score}");
+    vm.clear_stacks();
+    let e = run(&mut vm, "\"duckie\" lf.localize").unwrap();
+    assert!(e.contains("no model named `duckie`"), "{e}");
+    vm.clear_stacks();
+    let e = run(&mut vm, "2.0 lf.setOrientations").unwrap();
+    assert!(e.contains("expected an integer"), "{e}");
+}

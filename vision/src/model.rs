@@ -1,0 +1,511 @@
+//! Object models and localization (vision.md §11): capturing a discrepant crop as a model,
+//! the pose convention, candidate search by correlating rotated model densities with the
+//! scene's discrepancy density, scoring by the log-likelihood ratio of model against prediction,
+//! parabolic refinement, classification, composition of predicted objects, and greedy inference.
+
+use crate::discrepancy::{DiscrepancySettings, Regularisation};
+use crate::error::{Result, VisionError};
+use crate::grid::{CellStats, GridSpec, StatsMap};
+use rayon::prelude::*;
+use rustfft::num_complex::Complex;
+use std::f64::consts::TAU;
+use std::sync::Arc;
+
+/// A model: a crop of an observed map, its support weights (the crop of the discrepancy
+/// density), and where its centre cell was in the map when it was captured.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjectModel {
+    pub name: String,
+    /// The crop, on a grid of the crop's size (its anchor is the capture anchor).
+    pub map: StatsMap,
+    pub density: Vec<f64>,
+    /// (x, y, θ) of the crop's centre cell in the map frame at capture.
+    pub capture_pose: [f64; 3],
+}
+
+/// The options of §11 (defaults of §18.4).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModelSettings {
+    /// τ_s: support threshold on the density.
+    pub support_threshold: f64,
+    pub orientations: usize,
+    /// D: candidates scored.
+    pub search_depth: usize,
+    pub min_coverage: f64,
+    pub refine: bool,
+    /// 0 ranks by correlation only, 1 by the score.
+    pub classification_mode: u8,
+    pub min_count: u64,
+    pub sigma2_min: f64,
+}
+
+impl Default for ModelSettings {
+    fn default() -> Self {
+        ModelSettings {
+            support_threshold: 0.5,
+            orientations: 37,
+            search_depth: 3000,
+            min_coverage: 0.5,
+            refine: true,
+            classification_mode: 1,
+            min_count: 20,
+            sigma2_min: 10.0,
+        }
+    }
+}
+
+/// A scored pose (x, y, θ) in the map frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Located {
+    pub x: f64,
+    pub y: f64,
+    pub theta: f64,
+    pub score: f64,
+}
+
+impl Located {
+    pub const NONE: Located = Located { x: 0.0, y: 0.0, theta: 0.0, score: f64::NEG_INFINITY };
+}
+
+/// Captures the support {D > τ_s, predicted n > 0}, padded by 5 cm, clipped, made odd (§11.1).
+pub fn capture(
+    name: &str,
+    observed: &StatsMap,
+    predicted: &StatsMap,
+    density: &[f64],
+    settings: &ModelSettings,
+) -> Result<ObjectModel> {
+    let g = &observed.grid;
+    let (nx, ny) = (g.nx as i64, g.ny as i64);
+    let mut bbox: Option<(i64, i64, i64, i64)> = None;
+    for j in 0..ny {
+        for i in 0..nx {
+            let k = (i + nx * j) as usize;
+            if density[k] > settings.support_threshold && predicted.cells[k].n > 0 {
+                bbox = Some(match bbox {
+                    None => (i, i, j, j),
+                    Some((a, b, c, d)) => (a.min(i), b.max(i), c.min(j), d.max(j)),
+                });
+            }
+        }
+    }
+    let Some((i0, i1, j0, j1)) = bbox else { return Err(VisionError::NoDiscrepancy) };
+    let pad = (0.05 / g.cell).ceil() as i64;
+    let odd = |lo: i64, hi: i64, n: i64| {
+        let (mut lo, mut hi) = ((lo - pad).max(0), (hi + pad).min(n - 1));
+        if (hi - lo + 1) % 2 == 0 {
+            if hi < n - 1 {
+                hi += 1;
+            } else if lo > 0 {
+                lo -= 1;
+            }
+        }
+        (lo, hi)
+    };
+    let ((i0, i1), (j0, j1)) = (odd(i0, i1, nx), odd(j0, j1, ny));
+    let (w, h) = ((i1 - i0 + 1) as u64, (j1 - j0 + 1) as u64);
+    let crop_grid = GridSpec::new(g.cell, w, h, g.anchor, 1, u64::MAX)?;
+    let mut cells = Vec::with_capacity((w * h) as usize);
+    let mut dens = Vec::with_capacity((w * h) as usize);
+    for j in j0..=j1 {
+        for i in i0..=i1 {
+            let k = (i + nx * j) as usize;
+            cells.push(observed.cells[k]);
+            dens.push(density[k]);
+        }
+    }
+    let (cx, cy) = g.cell_centre(((i0 + i1) / 2) as u32, ((j0 + j1) / 2) as u32);
+    let height = observed.height.as_ref().map(|layer| {
+        (j0..=j1).flat_map(|j| (i0..=i1).map(move |i| (i, j))).map(|(i, j)| layer[(i + nx * j) as usize]).collect()
+    });
+    Ok(ObjectModel {
+        name: name.to_string(),
+        map: StatsMap { grid: crop_grid, cells, height },
+        density: dens,
+        capture_pose: [cx, cy, 0.0],
+    })
+}
+
+/// Bilinear sampling of a model at a model-frame point (metres): the four neighbour indices
+/// and weights, or `None` off the model.
+fn neighbours(m: &ObjectModel, qx: f64, qy: f64) -> Option<[(usize, f64); 4]> {
+    let g = &m.map.grid;
+    let (ac, bc) = g.centre_cell();
+    let (fa, fb) = (qx / g.cell + ac, qy / g.cell + bc);
+    let (a0, b0) = (fa.floor(), fb.floor());
+    if a0 < 0.0 || b0 < 0.0 || a0 + 1.0 >= f64::from(g.nx) || b0 + 1.0 >= f64::from(g.ny) {
+        return None;
+    }
+    let (ta, tb) = (fa - a0, fb - b0);
+    let (a, b) = (a0 as u32, b0 as u32);
+    Some([
+        (g.index(a, b), (1.0 - ta) * (1.0 - tb)),
+        (g.index(a + 1, b), ta * (1.0 - tb)),
+        (g.index(a, b + 1), (1.0 - ta) * tb),
+        (g.index(a + 1, b + 1), ta * tb),
+    ])
+}
+
+fn support_at(m: &ObjectModel, qx: f64, qy: f64) -> f64 {
+    neighbours(m, qx, qy).map_or(0.0, |nb| nb.iter().map(|(k, w)| w * m.density[*k]).sum())
+}
+
+/// The model's bilinear mean and variance at q when all four neighbours have n ≥ `min_n`.
+fn sample(m: &ObjectModel, qx: f64, qy: f64, min_n: u64) -> Option<(CellStats, u64)> {
+    let nb = neighbours(m, qx, qy)?;
+    if nb.iter().any(|(k, _)| m.map.cells[*k].n < min_n.max(1)) {
+        return None;
+    }
+    let mut mean = [0.0; 3];
+    let mut var = [0.0; 3];
+    for (k, w) in nb {
+        let c = &m.map.cells[k];
+        for ch in 0..3 {
+            mean[ch] += w * c.mean[ch];
+            var[ch] += w * c.var[ch];
+        }
+    }
+    let n = nb.iter().map(|(k, _)| m.map.cells[*k].n).min().unwrap_or(0);
+    Some((CellStats { n, mean, var, raw_var: var }, n))
+}
+
+/// The model-frame point of map point (px, py) for the model at (x, y, θ): R(−θ)(p − (x, y)).
+fn to_model(px: f64, py: f64, x: f64, y: f64, theta: f64) -> (f64, f64) {
+    let (s, c) = theta.sin_cos();
+    let (dx, dy) = (px - x, py - y);
+    (c * dx + s * dy, -s * dx + c * dy)
+}
+
+fn ln_normal(x: f64, mu: f64, s2: f64) -> f64 {
+    -(x - mu) * (x - mu) / (2.0 * s2) - 0.5 * (TAU * s2).ln()
+}
+
+/// The half-size (cells) of the square that holds the model rotated any way.
+fn reach(m: &ObjectModel) -> i64 {
+    let g = &m.map.grid;
+    (std::f64::consts::SQRT_2 * f64::from(g.nx.max(g.ny)) / 2.0).ceil() as i64
+}
+
+/// The score of the model at (x, y, θ) (§11.3 step 4): Σ over supported, covered cells of
+/// ln N(observed; model) − ln N(observed; predicted); −∞ below the minimum coverage.
+pub fn score(
+    m: &ObjectModel,
+    observed: &StatsMap,
+    predicted: &StatsMap,
+    [x, y, theta]: [f64; 3],
+    settings: &ModelSettings,
+    change: &DiscrepancySettings,
+) -> f64 {
+    let g = &observed.grid;
+    let (xc, yc) = g.centre_cell();
+    let r = reach(m);
+    let (ci, cj) = ((x / g.cell + xc).round() as i64, (y / g.cell + yc).round() as i64);
+    let rs = [change.std_dev[0], change.std_dev[1], change.std_dev[1]];
+    let (mut total, mut support, mut covered) = (0.0, 0u64, 0u64);
+    for j in (cj - r).max(0)..=(cj + r).min(g.ny as i64 - 1) {
+        for i in (ci - r).max(0)..=(ci + r).min(g.nx as i64 - 1) {
+            let (px, py) = g.cell_centre(i as u32, j as u32);
+            let (qx, qy) = to_model(px, py, x, y, theta);
+            if support_at(m, qx, qy) <= settings.support_threshold {
+                continue;
+            }
+            let Some((model, _)) = sample(m, qx, qy, settings.min_count) else { continue };
+            support += 1;
+            let k = (i + g.nx as i64 * j) as usize;
+            let (o, p) = (&observed.cells[k], &predicted.cells[k]);
+            if o.n < settings.min_count || p.n < settings.min_count {
+                continue;
+            }
+            covered += 1;
+            for (ch, r) in rs.iter().enumerate() {
+                let s2 = match change.regularisation {
+                    Regularisation::Replace => r * r,
+                    Regularisation::Additive => p.var[ch] + r * r,
+                    Regularisation::Own => p.var[ch],
+                };
+                total += ln_normal(o.mean[ch], model.mean[ch], model.var[ch].max(settings.sigma2_min))
+                    - ln_normal(o.mean[ch], p.mean[ch], s2);
+            }
+        }
+    }
+    if support == 0 || (covered as f64) < settings.min_coverage * support as f64 {
+        f64::NEG_INFINITY
+    } else {
+        total
+    }
+}
+
+/// One candidate: correlation, orientation index, cell.
+#[derive(Clone, Copy, Debug)]
+struct Candidate {
+    c: f64,
+    o: usize,
+    i: u32,
+    j: u32,
+}
+
+/// The model's density rotated by θ as a sparse kernel of (di, dj, weight) in cells.
+fn kernel(m: &ObjectModel, theta: f64, cell: f64) -> Vec<(i64, i64, f64)> {
+    let r = reach(m);
+    let (s, c) = (-theta).sin_cos();
+    let mut k = vec![];
+    for dj in -r..=r {
+        for di in -r..=r {
+            let (ox, oy) = (di as f64 * cell, dj as f64 * cell);
+            // R(−θ)·offset.
+            let (qx, qy) = (c * ox - s * oy, s * ox + c * oy);
+            let w = support_at(m, qx, qy);
+            if w > 1e-12 {
+                k.push((di, dj, w));
+            }
+        }
+    }
+    k
+}
+
+/// A 2-D FFT of one size, forward and inverse (rows, then columns).
+struct Fft2 {
+    w: usize,
+    h: usize,
+    row: (Arc<dyn rustfft::Fft<f64>>, Arc<dyn rustfft::Fft<f64>>),
+    col: (Arc<dyn rustfft::Fft<f64>>, Arc<dyn rustfft::Fft<f64>>),
+}
+
+impl Fft2 {
+    fn new(w: usize, h: usize) -> Fft2 {
+        let mut p = rustfft::FftPlanner::new();
+        Fft2 {
+            w,
+            h,
+            row: (p.plan_fft_forward(w), p.plan_fft_inverse(w)),
+            col: (p.plan_fft_forward(h), p.plan_fft_inverse(h)),
+        }
+    }
+
+    fn run(&self, data: &mut [Complex<f64>], inverse: bool) {
+        let (row, col) = if inverse { (&self.row.1, &self.col.1) } else { (&self.row.0, &self.col.0) };
+        for r in data.chunks_exact_mut(self.w) {
+            row.process(r);
+        }
+        let mut column = vec![Complex::new(0.0, 0.0); self.h];
+        for x in 0..self.w {
+            for (y, c) in column.iter_mut().enumerate() {
+                *c = data[x + self.w * y];
+            }
+            col.process(&mut column);
+            for (y, c) in column.iter().enumerate() {
+                data[x + self.w * y] = *c;
+            }
+        }
+    }
+}
+
+/// Candidates (§11.3 steps 1–3): all (i, j, o) whose correlation
+/// C_o(i, j) = Σ K_o(offset)·D((i, j) + offset) exceeds 1e-4·Σ D_model², best first (ties by o,
+/// j, i). The correlation is computed by FFT over a zero-padded map (no wrap-around: the padding
+/// is at least the kernel's reach).
+fn candidates(m: &ObjectModel, density: &[f64], grid: &GridSpec, settings: &ModelSettings) -> Vec<Candidate> {
+    let (nx, ny) = (grid.nx as usize, grid.ny as usize);
+    let floor = 1e-4 * m.density.iter().map(|d| d * d).sum::<f64>();
+    let r = reach(m) as usize;
+    let (w, h) = (nx + r + 1, ny + r + 1);
+    let fft = Fft2::new(w, h);
+    let mut scene = vec![Complex::new(0.0, 0.0); w * h];
+    for j in 0..ny {
+        for i in 0..nx {
+            scene[i + w * j].re = density[i + nx * j];
+        }
+    }
+    fft.run(&mut scene, false);
+    let n = settings.orientations.max(1);
+    let scale = 1.0 / (w * h) as f64;
+    let mut all: Vec<Candidate> = (0..n)
+        .into_par_iter()
+        .flat_map_iter(|o| {
+            let theta = TAU * o as f64 / n as f64;
+            let mut k = vec![Complex::new(0.0, 0.0); w * h];
+            for (di, dj, wt) in kernel(m, theta, grid.cell) {
+                let (a, b) = (di.rem_euclid(w as i64) as usize, dj.rem_euclid(h as i64) as usize);
+                k[a + w * b].re += wt;
+            }
+            fft.run(&mut k, false);
+            // Cross-correlation: IFFT(F_D · conj(F_K)).
+            for (kk, s) in k.iter_mut().zip(&scene) {
+                *kk = s * kk.conj();
+            }
+            fft.run(&mut k, true);
+            (0..ny)
+                .flat_map(move |j| (0..nx).map(move |i| (i, j)))
+                .filter_map(|(i, j)| {
+                    let c = k[i + w * j].re * scale;
+                    (c > floor).then_some(Candidate { c, o, i: i as u32, j: j as u32 })
+                })
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    all.sort_by(|a, b| b.c.total_cmp(&a.c).then(a.o.cmp(&b.o)).then(a.j.cmp(&b.j)).then(a.i.cmp(&b.i)));
+    all.truncate(settings.search_depth);
+    all
+}
+
+/// The parabola vertex offset (in steps) through scores at −1, 0, +1, clamped to ±½; `None`
+/// unless the denominator is negative.
+pub fn parabola_offset(minus: f64, zero: f64, plus: f64) -> Option<f64> {
+    let den = minus - 2.0 * zero + plus;
+    (den < 0.0 && den.is_finite()).then(|| ((minus - plus) / (2.0 * den)).clamp(-0.5, 0.5))
+}
+
+/// The best pose of one model in the observed scene (§11.4): `Located::NONE` without candidates.
+pub fn localize(
+    m: &ObjectModel,
+    observed: &StatsMap,
+    predicted: &StatsMap,
+    density: &[f64],
+    settings: &ModelSettings,
+    change: &DiscrepancySettings,
+) -> Result<Located> {
+    let g = &observed.grid;
+    if (m.map.grid.cell - g.cell).abs() > 1e-9 {
+        return Err(VisionError::ModelCellSizeMismatch { model: m.map.grid.cell, scene: g.cell });
+    }
+    let cands = candidates(m, density, g, settings);
+    let n = settings.orientations.max(1) as f64;
+    let pose = |c: &Candidate| {
+        let (x, y) = g.cell_centre(c.i, c.j);
+        (x, y, TAU * c.o as f64 / n)
+    };
+    let score_at = |x: f64, y: f64, t: f64| score(m, observed, predicted, [x, y, t], settings, change);
+    let best = if settings.classification_mode == 0 {
+        cands.first().map(|c| {
+            let (x, y, theta) = pose(c);
+            Located { x, y, theta, score: c.c }
+        })
+    } else {
+        cands
+            .par_iter()
+            .map(|c| {
+                let (x, y, theta) = pose(c);
+                Located { x, y, theta, score: score_at(x, y, theta) }
+            })
+            .collect::<Vec<_>>()
+            .into_iter()
+            // The first best in candidate order wins ties.
+            .fold(None, |acc: Option<Located>, l| match acc {
+                Some(a) if a.score >= l.score => Some(a),
+                _ => Some(l),
+            })
+    };
+    let Some(mut best) = best else { return Ok(Located::NONE) };
+    if settings.refine && settings.classification_mode != 0 && best.score.is_finite() {
+        let (dx, dt) = (g.cell, TAU / n);
+        let mut refined = best;
+        let along =
+            |f: &dyn Fn(f64) -> f64, step: f64| parabola_offset(f(-step), best.score, f(step)).map(|o| o * step);
+        if let Some(o) = along(&|d| score_at(best.x + d, best.y, best.theta), dx) {
+            refined.x += o;
+        }
+        if let Some(o) = along(&|d| score_at(best.x, best.y + d, best.theta), dx) {
+            refined.y += o;
+        }
+        if let Some(o) = along(&|d| score_at(best.x, best.y, best.theta + d), dt) {
+            refined.theta += o;
+        }
+        refined.score = score_at(refined.x, refined.y, refined.theta);
+        if refined.score >= best.score {
+            best = refined;
+        }
+    }
+    best.theta = wrap(best.theta);
+    Ok(best)
+}
+
+/// θ wrapped to (−π, π].
+pub fn wrap(theta: f64) -> f64 {
+    let t = theta.rem_euclid(TAU);
+    if t > std::f64::consts::PI {
+        t - TAU
+    } else {
+        t
+    }
+}
+
+/// A predicted object: a model placed at a pose, with its score when it was found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlacedModel {
+    pub model: usize,
+    pub pose: Located,
+}
+
+/// Paints the placed models over `base` (§11.5), the first found on top.
+pub fn compose(base: &StatsMap, models: &[ObjectModel], placed: &[PlacedModel], settings: &ModelSettings) -> StatsMap {
+    let mut out = base.clone();
+    let g = &base.grid;
+    let (xc, yc) = g.centre_cell();
+    for p in placed.iter().rev() {
+        let Some(m) = models.get(p.model) else { continue };
+        let r = reach(m);
+        let (ci, cj) = ((p.pose.x / g.cell + xc).round() as i64, (p.pose.y / g.cell + yc).round() as i64);
+        for j in (cj - r).max(0)..=(cj + r).min(g.ny as i64 - 1) {
+            for i in (ci - r).max(0)..=(ci + r).min(g.nx as i64 - 1) {
+                let (px, py) = g.cell_centre(i as u32, j as u32);
+                let (qx, qy) = to_model(px, py, p.pose.x, p.pose.y, p.pose.theta);
+                if support_at(m, qx, qy) <= settings.support_threshold {
+                    continue;
+                }
+                if let Some((cell, _)) = sample(m, qx, qy, 1) {
+                    let k = (i + g.nx as i64 * j) as usize;
+                    out.cells[k] = cell;
+                    if let (Some(layer), Some(mh)) = (out.height.as_mut(), m.map.height.as_ref()) {
+                        if let Some(nb) = neighbours(m, qx, qy) {
+                            layer[k] = nb.iter().map(|(kk, w)| w * f64::from(mh[*kk])).sum::<f64>() as f32;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fft_correlation_equals_the_direct_sum() {
+        let mix = |k: u64| ((k.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 40) % 1000) as f64 / 1000.0;
+        let crop = GridSpec::new(0.002, 5, 3, GridSpec::default_at(0.0).anchor, 1, u64::MAX).unwrap();
+        let cells = vec![CellStats { n: 30, mean: [128.0; 3], var: [10.0; 3], raw_var: [10.0; 3] }; 15];
+        let model = ObjectModel {
+            name: "m".into(),
+            map: StatsMap { grid: crop, cells, height: None },
+            density: (0..15).map(|k| 0.5 + mix(k)).collect(),
+            capture_pose: [0.0; 3],
+        };
+        let grid = GridSpec::new(0.002, 21, 17, GridSpec::default_at(0.0).anchor, 1, u64::MAX).unwrap();
+        let density: Vec<f64> = (0..grid.cells() as u64).map(|k| mix(k + 99)).collect();
+        let settings = ModelSettings { orientations: 5, search_depth: usize::MAX, ..ModelSettings::default() };
+        let found = candidates(&model, &density, &grid, &settings);
+        assert!(found.len() > 100);
+        for c in found.iter().step_by(37) {
+            let k = kernel(&model, TAU * c.o as f64 / 5.0, grid.cell);
+            let direct: f64 = k
+                .iter()
+                .filter_map(|&(di, dj, w)| {
+                    let (a, b) = (c.i as i64 + di, c.j as i64 + dj);
+                    (a >= 0 && b >= 0 && a < 21 && b < 17).then(|| w * density[(a + 21 * b) as usize])
+                })
+                .sum();
+            assert!((c.c - direct).abs() <= 1e-9 * direct.abs().max(1.0), "{} vs {direct}", c.c);
+        }
+    }
+
+    #[test]
+    fn the_parabola_of_section_23_test_37() {
+        assert!((parabola_offset(-2.0, 3.0, 1.0).unwrap() - 0.2143).abs() < 1e-4);
+        assert_eq!(parabola_offset(1.0, 0.0, 1.0), None, "a non-negative denominator");
+        assert!((wrap(3.5 * std::f64::consts::PI) + 0.5 * std::f64::consts::PI).abs() < 1e-12);
+        assert_eq!(wrap(std::f64::consts::PI), std::f64::consts::PI);
+    }
+}
