@@ -10,7 +10,9 @@ use crate::grid::{CellStats, GridSpec, MapFile, StatsMap, SumsMap, DEFAULT_MEMOR
 use crate::image_out::{
     counts_image, density_image, depth_image, depth_raw_image, mean_image, save_png, variance_image,
 };
-use crate::model::{capture, localize, score as model_score, wrap, Located, ModelSettings, ObjectModel};
+use crate::model::{
+    capture, compose, localize, score as model_score, wrap, Located, ModelSettings, ObjectModel, PlacedModel,
+};
 use crate::render::{render, NoProgress, RenderReport, RenderSettings};
 use crate::scene::{Quality, ScanSpec, SceneSpec};
 use crate::stream::{CameraFeed, LoadOptions, RecordStats, Recorder, Stream};
@@ -68,6 +70,8 @@ pub struct VisionState {
     models: Vec<ObjectModel>,
     focused_class: Option<String>,
     model_settings: ModelSettings,
+    /// The predicted objects, in the order they were added (map-frame poses).
+    placed: Vec<PlacedModel>,
 }
 
 impl VisionState {
@@ -98,7 +102,27 @@ impl VisionState {
             models: vec![],
             focused_class: None,
             model_settings: ModelSettings::default(),
+            placed: vec![],
         }
+    }
+
+    /// predicted := the background resampled, with the placed objects painted over it.
+    fn compose(&mut self) -> Option<()> {
+        let bg = resample(self.background.as_ref()?, &self.grid);
+        self.predicted = Some(compose(&bg, &self.models, &self.placed, &self.model_settings()));
+        Some(())
+    }
+
+    /// The discrepancy of observed against the current prediction.
+    fn update_discrepancy(&mut self) -> Result<(), VisionError> {
+        let Some(predicted) = self.predicted.as_ref() else {
+            return Err(VisionError::InvalidArgument(
+                "there is no predicted map (use sceneComposePredictedMap)".into(),
+            ));
+        };
+        let settings = DiscrepancySettings { min_count: self.depth.min_count, ..self.change };
+        self.discrepancy = Some(discrepancy(&self.observed_stats(), predicted, &settings)?);
+        Ok(())
     }
 
     /// The model settings with the shared thresholds.
@@ -496,22 +520,58 @@ fn set_background(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError
 }
 
 fn compose_predicted(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
-    let bg = s
-        .background
-        .as_ref()
-        .ok_or_else(|| ctx.error("there is no background (use sceneSetBackgroundFromObserved)"))?;
-    // No object models exist yet to paint over it (§11.5), so the prediction is the background.
-    s.predicted = Some(resample(bg, &s.grid));
-    Ok(())
+    s.compose().ok_or_else(|| ctx.error("there is no background (use sceneSetBackgroundFromObserved)"))
 }
 
 fn update_discrepancy(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
-    let predicted =
-        s.predicted.as_ref().ok_or_else(|| ctx.error("there is no predicted map (use sceneComposePredictedMap)"))?;
-    let settings = DiscrepancySettings { min_count: s.depth.min_count, ..s.change };
-    let d = discrepancy(&s.observed_stats(), predicted, &settings).map_err(|e| fail(ctx, e))?;
-    s.discrepancy = Some(d);
-    Ok(())
+    s.update_discrepancy().map_err(|e| fail(ctx, e))
+}
+
+/// The best placement of `models` (indices) in the scene as it stands.
+fn best_of(ctx: &Ctx, s: &VisionState, models: &[usize]) -> Result<Option<(usize, Located)>, RuntimeError> {
+    let (observed, predicted, density) = scene_maps(ctx, s)?;
+    let settings = s.model_settings();
+    let mut best: Option<(usize, Located)> = None;
+    let mut order: Vec<usize> = models.to_vec();
+    order.sort_by(|a, b| s.models[*a].name.cmp(&s.models[*b].name));
+    for k in order {
+        let l =
+            localize(&s.models[k], &observed, &predicted, &density, &settings, &s.change).map_err(|e| fail(ctx, e))?;
+        if best.as_ref().is_none_or(|(_, b)| l.score > b.score) {
+            best = Some((k, l));
+        }
+    }
+    Ok(best)
+}
+
+/// Adds the best of `models` if its score is positive; recomposes and updates the discrepancy.
+fn predict_best(ctx: &Ctx, s: &mut VisionState, models: &[usize]) -> Result<bool, RuntimeError> {
+    match best_of(ctx, s, models)? {
+        Some((k, l)) if l.score > 0.0 => {
+            s.placed.push(PlacedModel { model: k, pose: l });
+            s.compose().ok_or_else(|| ctx.error("there is no background (use sceneSetBackgroundFromObserved)"))?;
+            s.update_discrepancy().map_err(|e| fail(ctx, e))?;
+            Ok(true)
+        }
+        _ => Ok(false),
+    }
+}
+
+fn focused_model(ctx: &Ctx, s: &VisionState) -> Result<usize, RuntimeError> {
+    let class = s.focused_class.clone().ok_or_else(|| fail(ctx, VisionError::NoFocusedClass))?;
+    s.models.iter().position(|m| m.name == class).ok_or_else(|| fail(ctx, VisionError::UnknownModel { name: class }))
+}
+
+/// Index i of the placed objects, without popping it.
+fn placed_index(ctx: &mut Ctx, s: &VisionState) -> Result<usize, RuntimeError> {
+    let i = ctx.check(1, "an integer", |a| a[0].as_int())?;
+    if i < 0 || i as usize >= s.placed.len() {
+        return Err(fail(
+            ctx,
+            VisionError::InvalidArgument(format!("object {i} is not among the {} placed", s.placed.len())),
+        ));
+    }
+    Ok(i as usize)
 }
 
 fn last_discrepancy<'a>(ctx: &Ctx, s: &'a VisionState) -> Result<&'a Discrepancy, RuntimeError> {
@@ -1099,6 +1159,67 @@ const WORDS: &[VisionWord] = &[
     w("lf.localize", "( \"name\" -- x y theta score )", "the best base-frame pose of a model in the scene ((0, 0, 0, −∞) without candidates)", localize_word),
     w("lf.classify", "( -- \"name\" x y theta score )", "the model that scores best, and its pose", classify_word),
     w("sceneScoreObjectAtPose", "( x y theta -- score )", "the score of the focused class's model at a base-frame pose", score_at_pose),
+    w("scenePredictFocusedObject", "( -- )", "add the focused class's best placement if its score is positive", |c, s| {
+        let k = focused_model(c, s)?;
+        predict_best(c, s, &[k]).map(|_| ())
+    }),
+    w("scenePredictBestObject", "( -- )", "add the best placement of any model if its score is positive", |c, s| {
+        let all: Vec<usize> = (0..s.models.len()).collect();
+        predict_best(c, s, &all).map(|_| ())
+    }),
+    w("lf.inferScene", "( maxObjects -- n )", "greedy scene inference: add the best object while its score is positive; pushes how many were added", |c, s| {
+        let max = count(c, "the object limit", 0, 1000)? as usize;
+        let all: Vec<usize> = (0..s.models.len()).collect();
+        let mut added = 0;
+        while added < max && predict_best(c, s, &all)? {
+            added += 1;
+        }
+        c.push_int(added as i64);
+        Ok(())
+    }),
+    w("sceneAddPredictedFocusedObject", "( x y theta -- )", "place the focused class's model at a base-frame pose", |c, s| {
+        let [x, y, theta] = c.check(3, "three numbers", |a| Some([a[0].as_f64()?, a[1].as_f64()?, a[2].as_f64()?]))?;
+        for (what, v) in [("x", x), ("y", y), ("theta", theta)] {
+            finite(c, what, v)?;
+        }
+        let k = focused_model(c, s)?;
+        c.drop_args(3);
+        let p = s.grid.anchor.inverse() * nalgebra::Point3::new(x, y, s.table_z);
+        let yaw = s.grid.anchor.rotation.euler_angles().2;
+        let (observed, predicted) = (s.observed_stats(), s.predicted.clone());
+        let score = predicted.map_or(f64::NAN, |pr| model_score(&s.models[k], &observed, &pr, [p.x, p.y, theta - yaw], &s.model_settings(), &s.change));
+        s.placed.push(PlacedModel { model: k, pose: Located { x: p.x, y: p.y, theta: wrap(theta - yaw), score } });
+        Ok(())
+    }),
+    w("sceneClearPredictedObjects", "( -- )", "remove every placed object", |_, s| {
+        s.placed.clear();
+        Ok(())
+    }),
+    w("scenePushNumSceneObjects", "( -- n )", "the objects placed", |c, s| {
+        c.push_int(s.placed.len() as i64);
+        Ok(())
+    }),
+    w("scenePushSceneObjectPose", "( i -- pose )", "object i's pose: at (x, y, table z) with yaw θ about +Z", |c, s| {
+        let i = placed_index(c, s)?;
+        let (x, y, t) = s.to_base(&s.placed[i].pose);
+        c.drop_args(1);
+        c.push(pose_value(&anchor_at(x, y, s.table_z, t)));
+        Ok(())
+    }),
+    w("scenePushSceneObjectLabel", "( i -- \"name\" )", "object i's model name", |c, s| {
+        let i = placed_index(c, s)?;
+        let name = s.models[s.placed[i].model].name.clone();
+        c.drop_args(1);
+        c.push(Value::str(name));
+        Ok(())
+    }),
+    w("lf.objectScore", "( i -- s )", "object i's score when it was placed", |c, s| {
+        let i = placed_index(c, s)?;
+        let v = s.placed[i].pose.score;
+        c.drop_args(1);
+        c.push_double(v);
+        Ok(())
+    }),
     w("sceneSaveBackgroundMap", "( \"name\" -- )", "write the background to maps/<name>.lfmap", |c, s| save_map(c, s, true)),
     w("sceneLoadBackgroundMap", "( \"name\" -- )", "background := maps/<name>.lfmap", |c, s| load_map(c, s, true)),
     w("sceneSaveObservedMap", "( \"name\" -- )", "write the observed map to maps/<name>.lfmap", |c, s| save_map(c, s, false)),

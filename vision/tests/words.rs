@@ -212,10 +212,26 @@ fn models_are_captured_localized_classified_and_scored_through_the_words() {
     assert_eq!(st[0], "\"clampS\"");
     assert_eq!(st.len(), 6);
     vm.clear_stacks();
+    // Greedy inference places the clamp once; with it predicted, nothing else scores.
+    let infer = "scenePushTotalDiscrepancy 5 lf.inferScene scenePushNumSceneObjects 0 scenePushSceneObjectLabel
+        0 scenePushSceneObjectPose eePosePX 0 lf.objectScore scenePushTotalDiscrepancy";
+    assert_eq!(run(&mut vm, infer), None);
+    let st = stack(&vm);
+    assert_eq!(&st[1..4], ["1", "1", "\"clampS\""], "{st:?}");
+    assert!(st[4].parse::<f64>().unwrap().abs() < 0.005 && st[5].parse::<f64>().unwrap() > 0.0, "{st:?}");
+    let (before, after): (f64, f64) = (st[0].parse().unwrap(), st[6].parse().unwrap());
+    assert!(after < before, "the prediction explains the clamp: {before} -> {after}");
+    vm.clear_stacks();
+    assert_eq!(run(&mut vm, "sceneClearPredictedObjects scenePushNumSceneObjects"), None);
+    assert_eq!(stack(&vm), ["0"]);
+    vm.clear_stacks();
     let empty = "clearStreamBuffers \"flat\" \"spiral 48\" 4 lf.synthStream pop 0 lf.render tableUpdateMaps \"clampS\" lf.localize";
     assert_eq!(run(&mut vm, empty), None);
     let score = vm.data_stack().last().unwrap().as_f64().unwrap();
     assert!(score <= 0.0, "nothing to find on the bare table: {score}");
+    vm.clear_stacks();
+    assert_eq!(run(&mut vm, "scenePredictBestObject scenePushNumSceneObjects"), None);
+    assert_eq!(stack(&vm), ["0"], "an object is never added with a score ≤ 0");
     vm.clear_stacks();
     let e = run(&mut vm, "\"duckie\" lf.localize").unwrap();
     assert!(e.contains("no model named `duckie`"), "{e}");
