@@ -6,7 +6,7 @@
 use crate::camera::{CameraModel, FocalSurface};
 use crate::discrepancy::{discrepancy, resample, Discrepancy, DiscrepancyMode, DiscrepancySettings};
 use crate::error::VisionError;
-use crate::grid::{CellStats, GridSpec, MapFile, StatsMap, SumsMap, DEFAULT_MEMORY_LIMIT};
+use crate::grid::{CellStats, GridSpec, MapFile, ModelExtras, StatsMap, SumsMap, DEFAULT_MEMORY_LIMIT};
 use crate::image_out::{
     counts_image, density_image, depth_image, depth_raw_image, mean_image, save_png, variance_image,
 };
@@ -824,6 +824,56 @@ fn score_at_pose(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError>
     Ok(())
 }
 
+/// A plain name argument (no path separators), without popping it.
+fn plain_name(ctx: &mut Ctx, what: &str) -> Result<String, RuntimeError> {
+    let name = ctx.check(1, "a string", |a| match &a[0] {
+        Value::Str(x) => Some(x.to_string()),
+        _ => None,
+    })?;
+    if name.is_empty() || name.contains(['/', '\\']) || name == ".." || name == "." {
+        return Err(fail(ctx, VisionError::InvalidArgument(format!("{what} is a plain name, not {name:?}"))));
+    }
+    Ok(name)
+}
+
+fn save_model(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let name = plain_name(ctx, "a model name")?;
+    let m = model_named(ctx, s, &name)?;
+    let extras = ModelExtras {
+        label: m.name.clone(),
+        support_threshold: s.model_settings.support_threshold,
+        capture_pose: m.capture_pose,
+        density: m.density.clone(),
+    };
+    let bytes = MapFile::model_bytes(&m.map, &extras).map_err(|e| fail(ctx, e))?;
+    let path = s.path(&format!("objects/{name}/model.lfmodel"));
+    let write = || -> std::io::Result<()> {
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir)?;
+        }
+        std::fs::write(&path, &bytes)
+    };
+    write().map_err(|e| fail(ctx, VisionError::Io { path: path.display().to_string(), reason: e.to_string() }))?;
+    ctx.drop_args(1);
+    Ok(())
+}
+
+fn load_model(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let name = plain_name(ctx, "a model name")?;
+    let path = s.path(&format!("objects/{name}/model.lfmodel"));
+    let (map, x) = MapFile::load_model(&path, s.depth.sigma2_min).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(1);
+    s.models.retain(|m| m.name != x.label);
+    s.models.push(ObjectModel { name: x.label, map, density: x.density, capture_pose: x.capture_pose });
+    Ok(())
+}
+
+/// `objects/<focused class>/stream` under the data folder.
+fn class_stream_dir(ctx: &Ctx, s: &VisionState) -> Result<PathBuf, RuntimeError> {
+    let class = s.focused_class.clone().ok_or_else(|| fail(ctx, VisionError::NoFocusedClass))?;
+    Ok(s.path(&format!("objects/{class}/stream")))
+}
+
 /// `maps/<name>.lfmap` under the data folder, for a plain name.
 fn map_path(ctx: &mut Ctx, s: &VisionState) -> Result<PathBuf, RuntimeError> {
     let name = ctx.check(1, "a string", |a| match &a[0] {
@@ -1218,6 +1268,20 @@ const WORDS: &[VisionWord] = &[
         let v = s.placed[i].pose.score;
         c.drop_args(1);
         c.push_double(v);
+        Ok(())
+    }),
+    w("lf.saveModel", "( \"name\" -- )", "write a model to objects/<name>/model.lfmodel", save_model),
+    w("sceneLoadObjectModel", "( \"name\" -- )", "load objects/<name>/model.lfmodel", load_model),
+    w("streamWriteBuffersToDisk", "( -- )", "save the stream to objects/<focused class>/stream/", |c, s| {
+        let dir = class_stream_dir(c, s)?;
+        s.stream.save(&dir).map_err(|e| fail(c, e))
+    }),
+    w("populateStreamBuffers", "( -- )", "replace the stream by objects/<focused class>/stream/", |c, s| {
+        let dir = class_stream_dir(c, s)?;
+        let loaded = Stream::load(&dir, LoadOptions::default()).map_err(|e| fail(c, e))?;
+        let lines: Vec<String> = loaded.problems.iter().map(ToString::to_string).collect();
+        warn(c, &lines);
+        s.stream = loaded.stream;
         Ok(())
     }),
     w("sceneSaveBackgroundMap", "( \"name\" -- )", "write the background to maps/<name>.lfmap", |c, s| save_map(c, s, true)),

@@ -225,6 +225,17 @@ fn models_are_captured_localized_classified_and_scored_through_the_words() {
     assert_eq!(run(&mut vm, "sceneClearPredictedObjects scenePushNumSceneObjects"), None);
     assert_eq!(stack(&vm), ["0"]);
     vm.clear_stacks();
+    // A saved model loads back and finds the clamp as well as before.
+    let files = "\"clampS\" lf.localize \"clampS\" lf.saveModel \"clampS\" sceneLoadObjectModel lf.modelCount \"clampS\" lf.localize
+        streamWriteBuffersToDisk clearStreamBuffers populateStreamBuffers streamImageBufferSize";
+    assert_eq!(run(&mut vm, files), None);
+    let st = stack(&vm);
+    assert_eq!(st[4], "1", "{st:?}");
+    let (a, b): (f64, f64) = (st[3].parse().unwrap(), st[8].parse().unwrap());
+    assert!((a - b).abs() <= 1e-3 * a.abs(), "the same score within the f32 density: {a} {b}");
+    assert_eq!(st[9], "48");
+    assert!(d.join("objects/clampS/model.lfmodel").is_file() && d.join("objects/clampS/stream/stream.json").is_file());
+    vm.clear_stacks();
     let empty = "clearStreamBuffers \"flat\" \"spiral 48\" 4 lf.synthStream pop 0 lf.render tableUpdateMaps \"clampS\" lf.localize";
     assert_eq!(run(&mut vm, empty), None);
     let score = vm.data_stack().last().unwrap().as_f64().unwrap();

@@ -25,6 +25,22 @@ struct Header {
     ny: u32,
     anchor: PoseJson,
     layers: Vec<String>,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    label: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    support_threshold: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    capture_pose: Option<[f64; 3]>,
+}
+
+/// What an object model file adds to a stats map: its name, support threshold, capture pose and
+/// the support weights (the `density` layer).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModelExtras {
+    pub label: String,
+    pub support_threshold: f64,
+    pub capture_pose: [f64; 3],
+    pub density: Vec<f64>,
 }
 
 /// A map as stored: exact sums, or finished statistics.
@@ -48,6 +64,9 @@ fn header_for(grid: &GridSpec, kind: &str, height: bool) -> Header {
         ny: grid.ny,
         anchor: PoseJson { p: [t.x, t.y, t.z], q: [q.i, q.j, q.k, q.w] },
         layers: if height { vec!["height".into()] } else { vec![] },
+        label: None,
+        support_threshold: None,
+        capture_pose: None,
     }
 }
 
@@ -61,12 +80,28 @@ impl MapFile {
 
     /// The file's bytes.
     pub fn to_bytes(&self) -> Result<Vec<u8>> {
+        self.bytes_with(None)
+    }
+
+    /// The bytes of an object model file: the stats map, then the extras in its header and the
+    /// `density` layer.
+    pub fn model_bytes(map: &StatsMap, extras: &ModelExtras) -> Result<Vec<u8>> {
+        MapFile::Stats(map.clone()).bytes_with(Some(extras))
+    }
+
+    fn bytes_with(&self, extras: Option<&ModelExtras>) -> Result<Vec<u8>> {
         let (grid, kind, height) = match self {
             MapFile::Sums(m) => (&m.grid, "sums", m.height.as_ref()),
             MapFile::Stats(m) => (&m.grid, "stats", m.height.as_ref()),
         };
-        let header = serde_json::to_vec(&header_for(grid, kind, height.is_some()))
-            .map_err(|e| VisionError::InvalidArgument(e.to_string()))?;
+        let mut h = header_for(grid, kind, height.is_some());
+        if let Some(x) = extras {
+            h.layers.push("density".into());
+            h.label = Some(x.label.clone());
+            h.support_threshold = Some(x.support_threshold);
+            h.capture_pose = Some(x.capture_pose);
+        }
+        let header = serde_json::to_vec(&h).map_err(|e| VisionError::InvalidArgument(e.to_string()))?;
         let mut out = MAGIC.to_vec();
         out.extend((header.len() as u32).to_le_bytes());
         out.extend(header);
@@ -97,6 +132,9 @@ impl MapFile {
         for h in height.into_iter().flatten() {
             out.extend(h.to_le_bytes());
         }
+        for d in extras.iter().flat_map(|x| &x.density) {
+            out.extend((*d as f32).to_le_bytes());
+        }
         Ok(out)
     }
 
@@ -117,6 +155,20 @@ impl MapFile {
     }
 
     pub fn from_bytes(bytes: &[u8], sigma2_min: f64) -> std::result::Result<MapFile, String> {
+        MapFile::parse(bytes, sigma2_min).map(|(m, _)| m)
+    }
+
+    /// Reads an object model file: the stats map and its extras.
+    pub fn load_model(path: &Path, sigma2_min: f64) -> Result<(StatsMap, ModelExtras)> {
+        let bytes = std::fs::read(path)
+            .map_err(|e| VisionError::Io { path: path.display().to_string(), reason: e.to_string() })?;
+        match MapFile::parse(&bytes, sigma2_min).map_err(|r| bad(path, r))? {
+            (MapFile::Stats(m), Some(x)) => Ok((m, x)),
+            _ => Err(bad(path, "a map, not an object model (no label, capture pose or density)")),
+        }
+    }
+
+    fn parse(bytes: &[u8], sigma2_min: f64) -> std::result::Result<(MapFile, Option<ModelExtras>), String> {
         if bytes.len() < 12 || &bytes[..8] != MAGIC {
             return Err("the magic LFMAP\\0v1 is missing".into());
         }
@@ -135,16 +187,19 @@ impl MapFile {
         let grid =
             GridSpec::new(h.cell, u64::from(h.nx), u64::from(h.ny), anchor, 1, u64::MAX).map_err(|e| e.to_string())?;
         let n = grid.cells();
-        let height = match h.layers.as_slice() {
-            [] => false,
-            [l] if l == "height" => true,
+        let (height, with_density) = match h.layers.iter().map(String::as_str).collect::<Vec<_>>().as_slice() {
+            [] => (false, false),
+            ["height"] => (true, false),
+            ["density"] => (false, true),
+            ["height", "density"] => (true, true),
             other => return Err(format!("unknown layers {other:?}")),
         };
         let payload = &bytes[12 + len..];
         let arrays = match h.kind.as_str() {
             "sums" | "stats" => 7 * 8 * n,
             other => return Err(format!("unknown kind `{other}`")),
-        } + if height { 4 * n } else { 0 };
+        } + if height { 4 * n } else { 0 }
+            + if with_density { 4 * n } else { 0 };
         if payload.len() != arrays {
             return Err(format!("the payload is {} bytes; the header needs {arrays}", payload.len()));
         }
@@ -158,10 +213,29 @@ impl MapFile {
         if layer.as_ref().is_some_and(|l| l.iter().any(|v| v.is_infinite())) {
             return Err("the height layer holds an infinite value".into());
         }
+        let dens_at = 56 * n + if height { 4 * n } else { 0 };
+        let extras = if with_density {
+            let density: Vec<f64> = (0..n)
+                .map(|k| {
+                    f64::from(f32::from_le_bytes(
+                        payload[dens_at + 4 * k..dens_at + 4 * k + 4].try_into().unwrap_or([0; 4]),
+                    ))
+                })
+                .collect();
+            let (Some(label), Some(t), Some(c)) = (h.label.clone(), h.support_threshold, h.capture_pose) else {
+                return Err("a density layer without the model's label, threshold and capture pose".into());
+            };
+            if !density.iter().chain(&c).chain([&t]).all(|v| v.is_finite()) {
+                return Err("the model holds a non-finite number".into());
+            }
+            Some(ModelExtras { label, support_threshold: t, capture_pose: c, density })
+        } else {
+            None
+        };
         if h.kind == "sums" {
             let sums =
                 (0..n).map(|c| std::array::from_fn(|slot| if slot < 7 { u64_at(slot * n + c) } else { 0 })).collect();
-            Ok(MapFile::Sums(SumsMap { grid, sums, height: layer }))
+            Ok((MapFile::Sums(SumsMap { grid, sums, height: layer }), extras))
         } else {
             let mut cells = Vec::with_capacity(n);
             for c in 0..n {
@@ -178,7 +252,7 @@ impl MapFile {
                 };
                 cells.push(cell);
             }
-            Ok(MapFile::Stats(StatsMap { grid, cells, height: layer }))
+            Ok((MapFile::Stats(StatsMap { grid, cells, height: layer }), extras))
         }
     }
 }

@@ -4,7 +4,7 @@
 
 mod file;
 
-pub use file::MapFile;
+pub use file::{MapFile, ModelExtras};
 
 use crate::camera::Iso3;
 use crate::error::{finite, Result, VisionError};
