@@ -44,10 +44,15 @@ pub enum VisionError {
     /// A strict load met problems.
     #[error("the stream has problems: {}", problems.join("; "))]
     StreamInvalid { problems: Vec<String> },
+    #[error("no camera is focused (lf.setCamera first)")]
+    NoCamera,
     #[error("no model named `{name}`")]
     UnknownModel { name: String },
     #[error("no class is focused (lf.setFocusedClass first)")]
     NoFocusedClass,
+    /// No setting of a calibration search gave a cell with enough rays.
+    #[error("no cell had 40 rays at any value of the search")]
+    CalibrationNoData,
     /// A capture found no discrepant cell.
     #[error("no cell is discrepant: nothing to capture")]
     NoDiscrepancy,

@@ -2,6 +2,7 @@
 //! the map grid, synthetic photographs, focus sweeps and depth, map images, the synthetic tabletop
 //! renderer, and the Back words. Only `words` knows the VM.
 
+pub mod calib;
 pub mod camera;
 pub mod color;
 pub mod discrepancy;

@@ -3,6 +3,7 @@
 //! sweep). This is the only module that knows the VM. Words check every argument before they
 //! change anything; a `VisionError` becomes "`word`: message".
 
+use crate::calib::{grid_search, Param};
 use crate::camera::{CameraModel, FocalSurface};
 use crate::discrepancy::{discrepancy, resample, Discrepancy, DiscrepancyMode, DiscrepancySettings};
 use crate::error::VisionError;
@@ -72,6 +73,10 @@ pub struct VisionState {
     model_settings: ModelSettings,
     /// The predicted objects, in the order they were added (map-frame poses).
     placed: Vec<PlacedModel>,
+    /// Sweeps leave their planes on the depth stack.
+    keep_stack: bool,
+    /// Ein's crop corner of the focused camera: principal point = centre − corner.
+    crop: [f64; 2],
 }
 
 impl VisionState {
@@ -103,7 +108,21 @@ impl VisionState {
             focused_class: None,
             model_settings: ModelSettings::default(),
             placed: vec![],
+            keep_stack: false,
+            crop: [0.0, 0.0],
         }
+    }
+
+    /// Changes the focused camera (and the stream's camera of that id), validated first.
+    fn update_camera(&mut self, f: impl FnOnce(&mut CameraModel)) -> Result<(), VisionError> {
+        let Some(mut cam) = self.camera.clone() else { return Err(VisionError::NoCamera) };
+        f(&mut cam);
+        cam.validate()?;
+        if let Some(c) = self.stream.cameras.get_mut(&cam.id) {
+            *c = cam.clone();
+        }
+        self.camera = Some(cam);
+        Ok(())
     }
 
     /// predicted := the background resampled, with the placed objects painted over it.
@@ -300,6 +319,7 @@ fn set_camera(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
     ctx.drop_args(1);
     s.focused_feed = feed.map(|_| id);
     s.camera = Some(cam);
+    s.crop = [0.0, 0.0];
     Ok(())
 }
 
@@ -379,8 +399,12 @@ fn render_report(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError>
 fn focus_sweep(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
     let [lo, hi, dh] = ctx.check(3, "three numbers", |a| Some([a[0].as_f64()?, a[1].as_f64()?, a[2].as_f64()?]))?;
     let hs = planes(lo, hi, dh).map_err(|e| fail(ctx, e))?;
-    let r = sweep(&s.stream, &s.grid, &hs, &s.render, s.depth, false, &NoProgress).map_err(|e| fail(ctx, e))?;
+    let mut r =
+        sweep(&s.stream, &s.grid, &hs, &s.render, s.depth, s.keep_stack, &NoProgress).map_err(|e| fail(ctx, e))?;
     ctx.drop_args(3);
+    if let Some(stack) = r.stack.take() {
+        s.depth_stack = stack;
+    }
     let mut warnings: Vec<String> = r.reports.iter().flat_map(|r| r.warnings.clone()).collect();
     warnings.dedup();
     warn(ctx, &warnings);
@@ -874,6 +898,93 @@ fn class_stream_dir(ctx: &Ctx, s: &VisionState) -> Result<PathBuf, RuntimeError>
     Ok(s.path(&format!("objects/{class}/stream")))
 }
 
+/// The §13 objective of a map: mean var_Cb + var_Cr over cells with at least 40 rays.
+fn chroma_sharpness(cells: &[CellStats]) -> f64 {
+    let (sum, n) = cells.iter().filter(|x| x.n >= 40).fold((0.0, 0u64), |(a, n), x| (a + x.var[1] + x.var[2], n + 1));
+    if n == 0 {
+        f64::INFINITY
+    } else {
+        sum / n as f64
+    }
+}
+
+fn set_param(cam: &mut CameraModel, p: Param, v: f64, crop: [f64; 2]) {
+    match p {
+        Param::MuX => cam.mu[0] = v,
+        Param::MuY => cam.mu[1] = v,
+        Param::KappaX => cam.kappa[0] = v,
+        Param::KappaY => cam.kappa[1] = v,
+        Param::CenterX => cam.principal[0] = v - crop[0],
+        Param::CenterY => cam.principal[1] = v - crop[1],
+    }
+}
+
+fn calibrate_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let (name, centre, step, steps) = ctx.check(4, "a string, two numbers and an integer", |a| match &a[0] {
+        Value::Str(n) => Some((n.to_string(), a[1].as_f64()?, a[2].as_f64()?, a[3].as_int()?)),
+        _ => None,
+    })?;
+    let param = Param::parse(&name).ok_or_else(|| {
+        fail(
+            ctx,
+            VisionError::InvalidArgument(format!(
+                "unknown parameter `{name}` (muX, muY, kappaX, kappaY, centerX, centerY)"
+            )),
+        )
+    })?;
+    let cam = s.camera.clone().ok_or_else(|| fail(ctx, VisionError::NoCamera))?;
+    if !s.stream.cameras.contains_key(&cam.id) {
+        return Err(ctx.error(format!("the stream has no frames of camera `{}`", cam.id)));
+    }
+    if steps < 1 {
+        return Err(fail(ctx, VisionError::InvalidArgument(format!("a search needs at least 1 step, not {steps}"))));
+    }
+    let mut trial = s.stream.clone();
+    let (grid, settings, crop, sigma2) = (s.grid.clone(), s.render.clone(), s.crop, s.depth.sigma2_min);
+    let mut objective = |v: f64| {
+        let mut c = cam.clone();
+        set_param(&mut c, param, v, crop);
+        if c.validate().is_err() {
+            return f64::INFINITY;
+        }
+        trial.cameras.insert(c.id.clone(), c);
+        match render(&trial, &grid, FocalSurface::Height(0.0), &settings, &NoProgress) {
+            Ok((map, _)) => {
+                chroma_sharpness(&map.sums.iter().map(|x| CellStats::from_sums(x, sigma2)).collect::<Vec<_>>())
+            }
+            Err(_) => f64::INFINITY,
+        }
+    };
+    let (best, m) = grid_search(centre, step, steps as usize, &mut objective).map_err(|e| fail(ctx, e))?;
+    s.update_camera(|c| set_param(c, param, best, crop)).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(4);
+    ctx.push_double(best);
+    ctx.push_double(m);
+    Ok(())
+}
+
+/// A camera setter: the value is checked by the camera's validation before anything changes.
+fn camera_setter(
+    ctx: &mut Ctx,
+    s: &mut VisionState,
+    f: fn(&mut CameraModel, f64, &mut [f64; 2]),
+) -> Result<(), RuntimeError> {
+    let v = ctx.check(1, "a number", |a| a[0].as_f64())?;
+    finite(ctx, "the value", v)?;
+    let mut crop = s.crop;
+    s.update_camera(|c| f(c, v, &mut crop)).map_err(|e| fail(ctx, e))?;
+    s.crop = crop;
+    ctx.drop_args(1);
+    Ok(())
+}
+
+fn camera_getter(ctx: &mut Ctx, s: &mut VisionState, f: fn(&CameraModel, [f64; 2]) -> f64) -> Result<(), RuntimeError> {
+    let cam = s.camera.as_ref().ok_or_else(|| fail(ctx, VisionError::NoCamera))?;
+    let v = f(cam, s.crop);
+    ctx.push_double(v);
+    Ok(())
+}
+
 /// `maps/<name>.lfmap` under the data folder, for a plain name.
 fn map_path(ctx: &mut Ctx, s: &VisionState) -> Result<PathBuf, RuntimeError> {
     let name = ctx.check(1, "a string", |a| match &a[0] {
@@ -1097,6 +1208,33 @@ const WORDS: &[VisionWord] = &[
     w("lf.sweep", "( hLow hHigh dh -- k )", "focus sweep over the planes hLow, hLow + dh, …, hHigh; computes ML and marginal depth; pushes the plane count", focus_sweep),
     w("lf.depthML", "( -- )", "observed := the last sweep's maximum-likelihood depth map", depth_ml),
     w("lf.depthMarginal", "( -- )", "observed := the last sweep's marginal depth map", depth_marginal),
+    w("lf.setKeepStack", "( b -- )", "with a true value, each sweep leaves its planes on the depth stack", |c, s| {
+        let v = c.check(1, "a value", |a| Some(a[0].clone()))?;
+        c.drop_args(1);
+        s.keep_stack = v.truthy();
+        Ok(())
+    }),
+    w("lf.setMemoryLimit", "( MiB -- )", "the memory limit grids and renders are checked against", |c, s| {
+        let mib = count(c, "the memory limit in MiB", 1, 1 << 30)? as u64;
+        s.config.memory_limit = mib << 20;
+        Ok(())
+    }),
+    w("streamEnableSisImageAndPoses", "( -- )", "accepted for Ein parity: streams always hold images and poses", |_, _| Ok(())),
+    w("setSisFlags", "( pose range image joints word label -- )", "accepted for Ein parity; only image and pose streams exist (other flags warn)", |c, _| {
+        let flags = c.check(6, "six values", |a| Some(a.iter().map(Value::truthy).collect::<Vec<bool>>()))?;
+        c.drop_args(6);
+        let names = ["range", "joints", "word", "label"];
+        let others: Vec<&str> = [flags[1], flags[3], flags[4], flags[5]].iter().zip(names).filter(|(on, _)| **on).map(|(_, n)| n).collect();
+        if !others.is_empty() {
+            c.print_line(&format!("warning: streams hold only images and poses; {} not recorded", others.join(", ")));
+        }
+        Ok(())
+    }),
+    w("scenePushAverageCrCbSigmaSquared", "( -- v )", "the calibration objective: mean var_Cb + var_Cr over cells with at least 40 rays (inf if none)", |c, s| {
+        let (sum, n) = s.stats().iter().filter(|x| x.n >= 40).fold((0.0, 0u64), |(a, n), x| (a + x.var[1] + x.var[2], n + 1));
+        c.push_double(if n == 0 { f64::INFINITY } else { sum / n as f64 });
+        Ok(())
+    }),
     w("lf.setDepthRule", "( \"variance\"|\"logvariance\" -- )", "what the ML plane minimises", set_depth_rule),
     w("lf.setMarginalSharpness", "( γ -- )", "the marginal's weights Π var^(−γ/2) (default 1)", set_sharpness),
     w("sceneSetDepthPatchHalfWidth", "( n -- )", "ML costs sum over a (2n + 1)² patch", |c, s| {
@@ -1284,6 +1422,37 @@ const WORDS: &[VisionWord] = &[
         s.stream = loaded.stream;
         Ok(())
     }),
+    w("lf.calibrate", "( \"param\" centre step steps -- best objective )", "grid search of a focused-camera parameter (muX, muY, kappaX, kappaY, centerX, centerY) for the sharpest table; the camera keeps the best value", calibrate_word),
+    w("setCameraMuX", "( v -- )", "the focused camera's μx", |c, s| camera_setter(c, s, |m, v, _| m.mu[0] = v)),
+    w("setCameraMuY", "( v -- )", "the focused camera's μy", |c, s| camera_setter(c, s, |m, v, _| m.mu[1] = v)),
+    w("setCameraKappaX", "( v -- )", "the focused camera's κx", |c, s| camera_setter(c, s, |m, v, _| m.kappa[0] = v)),
+    w("setCameraKappaY", "( v -- )", "the focused camera's κy", |c, s| camera_setter(c, s, |m, v, _| m.kappa[1] = v)),
+    w("setCameraCenterX", "( v -- )", "the focused camera's centre x (principal point = centre − crop corner)", |c, s| {
+        camera_setter(c, s, |m, v, crop| m.principal[0] = v - crop[0])
+    }),
+    w("setCameraCenterY", "( v -- )", "the focused camera's centre y", |c, s| camera_setter(c, s, |m, v, crop| m.principal[1] = v - crop[1])),
+    w("setCameraCropUpperLeftCornerX", "( v -- )", "the crop corner x (the centre stays)", |c, s| {
+        camera_setter(c, s, |m, v, crop| {
+            m.principal[0] += crop[0] - v;
+            crop[0] = v;
+        })
+    }),
+    w("setCameraCropUpperLeftCornerY", "( v -- )", "the crop corner y (the centre stays)", |c, s| {
+        camera_setter(c, s, |m, v, crop| {
+            m.principal[1] += crop[1] - v;
+            crop[1] = v;
+        })
+    }),
+    w("setCameraR00", "( v -- )", "axis permutation entry (0, 0): −1, 0 or 1", |c, s| camera_setter(c, s, |m, v, _| m.perm[0][0] = v.round().clamp(-2.0, 2.0) as i8)),
+    w("setCameraR01", "( v -- )", "axis permutation entry (0, 1)", |c, s| camera_setter(c, s, |m, v, _| m.perm[0][1] = v.round().clamp(-2.0, 2.0) as i8)),
+    w("setCameraR10", "( v -- )", "axis permutation entry (1, 0)", |c, s| camera_setter(c, s, |m, v, _| m.perm[1][0] = v.round().clamp(-2.0, 2.0) as i8)),
+    w("setCameraR11", "( v -- )", "axis permutation entry (1, 1)", |c, s| camera_setter(c, s, |m, v, _| m.perm[1][1] = v.round().clamp(-2.0, 2.0) as i8)),
+    w("cameraMuX", "( -- v )", "the focused camera's μx", |c, s| camera_getter(c, s, |m, _| m.mu[0])),
+    w("cameraMuY", "( -- v )", "the focused camera's μy", |c, s| camera_getter(c, s, |m, _| m.mu[1])),
+    w("cameraKappaX", "( -- v )", "the focused camera's κx", |c, s| camera_getter(c, s, |m, _| m.kappa[0])),
+    w("cameraKappaY", "( -- v )", "the focused camera's κy", |c, s| camera_getter(c, s, |m, _| m.kappa[1])),
+    w("cameraCenterX", "( -- v )", "the focused camera's centre x", |c, s| camera_getter(c, s, |m, crop| m.principal[0] + crop[0])),
+    w("cameraCenterY", "( -- v )", "the focused camera's centre y", |c, s| camera_getter(c, s, |m, crop| m.principal[1] + crop[1])),
     w("sceneSaveBackgroundMap", "( \"name\" -- )", "write the background to maps/<name>.lfmap", |c, s| save_map(c, s, true)),
     w("sceneLoadBackgroundMap", "( \"name\" -- )", "background := maps/<name>.lfmap", |c, s| load_map(c, s, true)),
     w("sceneSaveObservedMap", "( \"name\" -- )", "write the observed map to maps/<name>.lfmap", |c, s| save_map(c, s, false)),
@@ -1326,6 +1495,12 @@ const RECIPES: &str = "
 ( sceneComposePredictedMap sceneUpdateDiscrepancy )
 \"( -- ) compose the predicted map and compute the discrepancy\" \"tableUpdateMaps\" define
 ( 0 lf.render ) \"( -- ) render the table plane from the stream\" \"tableReconstructFromStream\" define
+( \"muX\" cameraMuX cameraMuX 0.0025 * 32 lf.calibrate pop pop
+  \"muY\" cameraMuY cameraMuY 0.0025 * 32 lf.calibrate pop pop
+  \"muX\" cameraMuX cameraMuX 0.0025 * 32 lf.calibrate pop pop )
+\"( -- ) calibrate μx, μy, then μx again (±4 % by 0.25 %) on the current stream\" \"calibrateFullMus\" define
+( \"kappaY\" 8e-7 1e-7 16 lf.calibrate pop pop )
+\"( -- ) calibrate κy (8e-7 ± 8e-7 by 1e-7) on the current stream\" \"calibrateFullKappas\" define
 ( sceneMinDepthStackIntoRegister sceneRecallFromRegister )
 \"( -- ) observed := the ML depth over the depth stack\" \"tableReconstructMaxLikelihoodFromStack\" define
 ( sceneMarginalizeDepthStackIntoRegister sceneRecallFromRegister )

@@ -250,3 +250,29 @@ fn models_are_captured_localized_classified_and_scored_through_the_words() {
     let e = run(&mut vm, "2.0 lf.setOrientations").unwrap();
     assert!(e.contains("expected an integer"), "{e}");
 }
+
+#[test]
+fn calibration_finds_the_magnification_again() {
+    // §22 T7 (CI tier) and §23 test 40: μ starts 4 % high; calibrateFullMus brings it back within
+    // one step (0.25 %), and the camera keeps the value lf.calibrate returned. A spiral, not the
+    // spec's line scan: with the wrist camera's mount (image rows along −x) a scan along x only
+    // sees μy; μx (along y) moves no ray between frames of a line along x.
+    let d = scratch("calib");
+    let (mut vm, _) = machine(&d);
+    let program = "\"ci_wrist\" lf.setCamera 200 sceneSetAngularApertureRows 320 sceneSetAngularApertureCols
+        \"calib\" \"spiral 48\" 5 lf.synthStream pop
+        0.0048 1.04 * setCameraMuX 0.0049 1.04 * setCameraMuY calibrateFullMus cameraMuX cameraMuY
+        \"muX\" cameraMuX 0.000012 4 lf.calibrate pop cameraMuX";
+    assert_eq!(run(&mut vm, program), None);
+    let st: Vec<f64> = vm.data_stack().iter().map(|v| v.as_f64().unwrap()).collect();
+    let (mx, my) = (st[0], st[1]);
+    assert!((mx / 0.0048 - 1.0).abs() <= 0.0025 + 1e-9, "μx {mx}");
+    assert!((my / 0.0049 - 1.0).abs() <= 0.0025 + 1e-9, "μy {my}");
+    assert_eq!(st[2], st[3], "the camera keeps the returned value");
+    vm.clear_stacks();
+    let e = run(&mut vm, "\"focal\" 1 1 4 lf.calibrate").unwrap();
+    assert!(e.contains("unknown parameter `focal`"), "{e}");
+    vm.clear_stacks();
+    let e = run(&mut vm, "0 setCameraMuX").unwrap();
+    assert!(e.contains("`setCameraMuX`") && e.contains("mux"), "{e}");
+}
