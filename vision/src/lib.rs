@@ -6,6 +6,7 @@ pub mod calib;
 pub mod camera;
 pub mod color;
 pub mod discrepancy;
+pub mod epi;
 pub mod error;
 pub mod grid;
 pub mod image_out;

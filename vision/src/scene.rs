@@ -76,6 +76,11 @@ fn value_noise(seed: u64, salt: u64, x: f64, y: f64) -> [f64; 3] {
 pub enum Table {
     MagicPaper,
     Uniform([f64; 3]),
+    /// A uniform colour with painted stripes along y: (centre x, width, colour).
+    Striped {
+        rgb: [f64; 3],
+        stripes: Vec<(f64, f64, [f64; 3])>,
+    },
 }
 
 /// Textures are the same in every scan (a re-scan with another seed sees the same table and the
@@ -375,6 +380,9 @@ impl SceneSpec {
             let albedo = match &self.table {
                 Table::MagicPaper => magic_paper(p.x, p.y),
                 Table::Uniform(c) => *c,
+                Table::Striped { rgb, stripes } => {
+                    stripes.iter().find(|(x, w, _)| (p.x - x).abs() <= w / 2.0).map_or(*rgb, |(_, _, c)| *c)
+                }
             };
             best = Some((t, albedo, 1.0));
         }

@@ -985,6 +985,64 @@ fn camera_getter(ctx: &mut Ctx, s: &mut VisionState, f: fn(&CameraModel, [f64; 2
     Ok(())
 }
 
+/// The last argument as a file under the data folder, for the EPI words (which take it on top).
+fn epi_file(ctx: &mut Ctx, s: &VisionState, n: usize) -> Result<PathBuf, RuntimeError> {
+    let p = ctx.check(n, "numbers and a file name", |a| match a.last() {
+        Some(Value::Str(x)) => Some(x.to_string()),
+        _ => None,
+    })?;
+    Ok(s.path(&p))
+}
+
+fn image_epi_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let path = epi_file(ctx, s, 2)?;
+    let row = ctx.check(2, "an integer and a file name", |a| a[0].as_int())?;
+    let row = u32::try_from(row).map_err(|_| fail(ctx, VisionError::InvalidArgument(format!("row {row}"))))?;
+    let img = crate::epi::image_epi(&s.stream, row, &s.render).map_err(|e| fail(ctx, e))?;
+    save_png(&img, &path).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(2);
+    Ok(())
+}
+
+fn focal_epi_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let path = epi_file(ctx, s, 4)?;
+    let (row, h, bins) = ctx.check(4, "an integer, a number, an integer and a file name", |a| {
+        Some((a[0].as_int()?, a[1].as_f64()?, a[2].as_int()?))
+    })?;
+    finite(ctx, "the plane height", h)?;
+    let (Ok(row), Ok(bins)) = (u32::try_from(row), usize::try_from(bins)) else {
+        return Err(fail(ctx, VisionError::InvalidArgument(format!("row {row} with {bins} bins"))));
+    };
+    let img = crate::epi::focal_plane_epi(&s.stream, &s.grid, row, h, bins, &s.render).map_err(|e| fail(ctx, e))?;
+    save_png(&img, &path).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(4);
+    Ok(())
+}
+
+fn slab_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let path = epi_file(ctx, s, 7)?;
+    let (x0, y0, x1, y1, h, bins) = ctx.check(7, "five numbers, an integer and a file name", |a| {
+        Some((a[0].as_f64()?, a[1].as_f64()?, a[2].as_f64()?, a[3].as_f64()?, a[4].as_f64()?, a[5].as_int()?))
+    })?;
+    for (what, v) in [("x0", x0), ("y0", y0), ("x1", x1), ("y1", y1), ("h", h)] {
+        finite(ctx, what, v)?;
+    }
+    let to_map = s.grid.anchor.inverse();
+    let cell = |x: f64, y: f64| {
+        let p = to_map * nalgebra::Point3::new(x, y, s.table_z);
+        s.grid.cell_of(p.x, p.y)
+    };
+    let (Some((i0, j0)), Some((i1, j1)), Ok(bins)) = (cell(x0, y0), cell(x1, y1), usize::try_from(bins)) else {
+        return Err(fail(ctx, VisionError::InvalidArgument("the rectangle must lie on the grid".into())));
+    };
+    let cells = (i0.min(i1), i0.max(i1), j0.min(j1), j0.max(j1));
+    let img = crate::epi::light_slab(&s.stream, &s.grid, cells, h, bins, &s.render, s.config.memory_limit)
+        .map_err(|e| fail(ctx, e))?;
+    save_png(&img, &path).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(7);
+    Ok(())
+}
+
 /// `maps/<name>.lfmap` under the data folder, for a plain name.
 fn map_path(ctx: &mut Ctx, s: &VisionState) -> Result<PathBuf, RuntimeError> {
     let name = ctx.check(1, "a string", |a| match &a[0] {
@@ -1453,6 +1511,9 @@ const WORDS: &[VisionWord] = &[
     w("cameraKappaY", "( -- v )", "the focused camera's κy", |c, s| camera_getter(c, s, |m, _| m.kappa[1])),
     w("cameraCenterX", "( -- v )", "the focused camera's centre x", |c, s| camera_getter(c, s, |m, crop| m.principal[0] + crop[0])),
     w("cameraCenterY", "( -- v )", "the focused camera's centre y", |c, s| camera_getter(c, s, |m, crop| m.principal[1] + crop[1])),
+    w("lf.imageEpi", "( row \"file.png\" -- )", "the image EPI of an image row: one row per frame, in time order", image_epi_word),
+    w("lf.epi", "( row h bins \"file.png\" -- )", "the focal-plane EPI of a map row on the plane h: rays by their slope in x", focal_epi_word),
+    w("lf.slab", "( x0 y0 x1 y1 h bins \"file.png\" -- )", "the light slab of a base-frame rectangle on the plane h: each cell's rays by slope", slab_word),
     w("sceneSaveBackgroundMap", "( \"name\" -- )", "write the background to maps/<name>.lfmap", |c, s| save_map(c, s, true)),
     w("sceneLoadBackgroundMap", "( \"name\" -- )", "background := maps/<name>.lfmap", |c, s| load_map(c, s, true)),
     w("sceneSaveObservedMap", "( \"name\" -- )", "write the observed map to maps/<name>.lfmap", |c, s| save_map(c, s, false)),

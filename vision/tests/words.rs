@@ -276,3 +276,20 @@ fn calibration_finds_the_magnification_again() {
     let e = run(&mut vm, "0 setCameraMuX").unwrap();
     assert!(e.contains("`setCameraMuX`") && e.contains("mux"), "{e}");
 }
+
+#[test]
+fn epis_and_slabs_are_written_through_the_words() {
+    let d = scratch("epi");
+    let (mut vm, _) = machine(&d);
+    let program = "\"ci_wrist\" lf.setCamera 200 sceneSetAngularApertureRows 320 sceneSetAngularApertureCols
+        \"flat\" \"line 12\" 1 lf.synthStream pop
+        100 \"row.png\" lf.imageEpi 125 0 16 \"epi.png\" lf.epi -0.01 -0.01 0.01 0.01 0 4 \"slab.png\" lf.slab";
+    assert_eq!(run(&mut vm, program), None);
+    let size = |f: &str| image::open(d.join(f)).unwrap().to_rgb8().dimensions();
+    assert_eq!(size("row.png"), (320, 12));
+    assert_eq!(size("epi.png"), (251, 16));
+    assert_eq!(size("slab.png"), (44, 44), "11 × 11 cells of 4 × 4 bins");
+    vm.clear_stacks();
+    let e = run(&mut vm, "999 \"x.png\" lf.imageEpi").unwrap();
+    assert!(e.contains("row 999 is outside"), "{e}");
+}
