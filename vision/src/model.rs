@@ -502,6 +502,36 @@ mod tests {
     }
 
     #[test]
+    fn a_pose_mostly_over_sparse_cells_scores_minus_infinity() {
+        // §23 test 36: with ≥ 60 % of the support over cells the observed map barely saw, the
+        // coverage is below one half.
+        let anchor = GridSpec::default_at(0.0).anchor;
+        let dense = CellStats { n: 50, mean: [128.0; 3], var: [10.0; 3], raw_var: [10.0; 3] };
+        let crop = GridSpec::new(0.002, 11, 11, anchor, 1, u64::MAX).unwrap();
+        let model = ObjectModel {
+            name: "m".into(),
+            map: StatsMap { grid: crop, cells: vec![dense; 121], height: None },
+            density: vec![1.0; 121],
+            capture_pose: [0.0; 3],
+        };
+        let grid = GridSpec::new(0.002, 31, 31, anchor, 1, u64::MAX).unwrap();
+        let predicted = StatsMap { grid: grid.clone(), cells: vec![dense; grid.cells()], height: None };
+        let settings = ModelSettings::default();
+        let change = DiscrepancySettings::default();
+        let mut observed = predicted.clone();
+        assert!(score(&model, &observed, &predicted, [0.0; 3], &settings, &change).is_finite());
+        // Make the observed cells with x < +0.004 m (about 70 % of the model's support) sparse.
+        for j in 0..grid.ny {
+            for i in 0..grid.nx {
+                if grid.cell_centre(i, j).0 < 0.004 {
+                    observed.cells[grid.index(i, j)].n = 5;
+                }
+            }
+        }
+        assert_eq!(score(&model, &observed, &predicted, [0.0; 3], &settings, &change), f64::NEG_INFINITY);
+    }
+
+    #[test]
     fn the_parabola_of_section_23_test_37() {
         assert!((parabola_offset(-2.0, 3.0, 1.0).unwrap() - 0.2143).abs() < 1e-4);
         assert_eq!(parabola_offset(1.0, 0.0, 1.0), None, "a non-negative denominator");
