@@ -10,10 +10,12 @@ use std::sync::{Arc, OnceLock};
 pub fn vision() -> &'static back_vision::VisionPack {
     static VISION: OnceLock<back_vision::VisionPack> = OnceLock::new();
     VISION.get_or_init(|| {
-        back_vision::VisionPack::new(back_vision::VisionConfig {
+        let pack = back_vision::VisionPack::new(back_vision::VisionConfig {
             data_dir: std::env::current_dir().unwrap_or_else(|_| ".".into()),
             ..back_vision::VisionConfig::default()
-        })
+        });
+        pack.set_progress(Arc::new(crate::progress::Bar::default()));
+        pack
     })
 }
 

@@ -3,6 +3,7 @@
 mod cli;
 mod config_cmd;
 mod machine;
+mod progress;
 mod repl;
 mod robots;
 mod run;

@@ -346,7 +346,9 @@ pub fn render_into(
             height: g.origin.z,
         });
     }
-    progress.start("render", prepared.len() as u64);
+    // In frames: the skipped ones count as done at once.
+    progress.start("render", selected.len() as u64);
+    progress.advance((selected.len() - prepared.len()) as u64);
     let (nx, ny) = (grid.nx as usize, grid.ny as usize);
     let workers = rayon::current_num_threads().max(1).min(prepared.len().max(1));
     let chunk = prepared.len().div_ceil(workers).max(1);

@@ -288,7 +288,9 @@ pub fn sweep(
     let mut registers = DepthRegisters::new(grid, depth)?;
     let mut reports = vec![];
     let mut stack = keep_stack.then(Vec::new);
-    progress.start("sweep", heights.len() as u64);
+    // In frame-planes: each plane advances by the frames it selects.
+    let frames = crate::render::select_frames(stream.len(), render_settings.stride, render_settings.cap).len() as u64;
+    progress.start("sweep", frames * heights.len() as u64);
     for &h in heights {
         let (map, report) = render(stream, grid, FocalSurface::Height(h), render_settings, &crate::render::NoProgress)?;
         registers.fold(h, &map)?;
@@ -296,7 +298,7 @@ pub fn sweep(
         if let Some(s) = stack.as_mut() {
             s.push(map);
         }
-        progress.advance(1);
+        progress.advance(frames);
     }
     progress.finish();
     Ok(SweepResult { planes: heights.to_vec(), ml: registers.ml(), marginal: registers.marginal(), reports, stack })
@@ -306,6 +308,40 @@ pub fn sweep(
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+
+    /// A progress sink that records what it was told.
+    #[derive(Default)]
+    struct Counting(std::sync::Mutex<(u64, u64, bool)>);
+
+    impl Progress for Counting {
+        fn start(&self, _label: &str, total: u64) {
+            self.0.lock().unwrap().0 = total;
+        }
+        fn advance(&self, n: u64) {
+            self.0.lock().unwrap().1 += n;
+        }
+        fn finish(&self) {
+            self.0.lock().unwrap().2 = true;
+        }
+    }
+
+    #[test]
+    fn a_sweep_reports_progress_in_frame_planes() {
+        // §23 test 48: 3 planes of 40 frames.
+        let cam = crate::camera::CameraModel::ci_wrist();
+        let mut s = Stream::new();
+        s.add_camera(cam.clone()).unwrap();
+        let rgb = vec![128u8; 320 * 200 * 3];
+        for k in 0..40 {
+            let ee = crate::scene::ee_pose(0.0, 0.0);
+            s.push(crate::stream::Frame::from_ee_pose(&cam, k as f64, ee, &rgb)).unwrap();
+        }
+        let p = Counting::default();
+        let hs = planes(0.0, 0.02, 0.01).unwrap();
+        sweep(&s, &GridSpec::default_at(0.0), &hs, &RenderSettings::default(), DepthSettings::default(), false, &p)
+            .unwrap();
+        assert_eq!(*p.0.lock().unwrap(), (120, 120, true));
+    }
 
     #[test]
     fn plane_lists_of_section_23_test_18() {

@@ -14,7 +14,7 @@ use crate::image_out::{
 use crate::model::{
     capture, compose, localize, score as model_score, wrap, Located, ModelSettings, ObjectModel, PlacedModel,
 };
-use crate::render::{render, NoProgress, RenderReport, RenderSettings};
+use crate::render::{render, NoProgress, Progress, RenderReport, RenderSettings};
 use crate::scene::{Quality, ScanSpec, SceneSpec};
 use crate::stream::{CameraFeed, LoadOptions, RecordStats, Recorder, Stream};
 use crate::sweep::{planes, sweep, DepthRule, DepthSettings, MarginalWeight, SweepResult};
@@ -77,6 +77,8 @@ pub struct VisionState {
     keep_stack: bool,
     /// Ein's crop corner of the focused camera: principal point = centre − corner.
     crop: [f64; 2],
+    /// Where long renders and sweeps report (the CLI's progress bar).
+    progress: Arc<dyn Progress + Send>,
 }
 
 impl VisionState {
@@ -110,6 +112,7 @@ impl VisionState {
             placed: vec![],
             keep_stack: false,
             crop: [0.0, 0.0],
+            progress: Arc::new(NoProgress),
         }
     }
 
@@ -240,6 +243,13 @@ impl VisionPack {
     pub fn attach_feed(&self, id: &str, feed: Arc<dyn CameraFeed>) {
         if let Ok(mut s) = self.state.lock() {
             s.feeds.insert(id.to_string(), feed);
+        }
+    }
+
+    /// Long renders and sweeps report to `progress` (the CLI passes its progress bar).
+    pub fn set_progress(&self, progress: Arc<dyn Progress + Send>) {
+        if let Ok(mut s) = self.state.lock() {
+            s.progress = progress;
         }
     }
 
@@ -380,7 +390,7 @@ fn render_plane(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> 
     let h = ctx.check(1, "a number", |a| a[0].as_f64())?;
     finite(ctx, "the plane height", h)?;
     let (map, report) =
-        render(&s.stream, &s.grid, FocalSurface::Height(h), &s.render, &NoProgress).map_err(|e| fail(ctx, e))?;
+        render(&s.stream, &s.grid, FocalSurface::Height(h), &s.render, &*s.progress).map_err(|e| fail(ctx, e))?;
     ctx.drop_args(1);
     warn(ctx, &report.warnings);
     s.observed = Observed::Sums(map);
@@ -400,7 +410,7 @@ fn focus_sweep(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
     let [lo, hi, dh] = ctx.check(3, "three numbers", |a| Some([a[0].as_f64()?, a[1].as_f64()?, a[2].as_f64()?]))?;
     let hs = planes(lo, hi, dh).map_err(|e| fail(ctx, e))?;
     let mut r =
-        sweep(&s.stream, &s.grid, &hs, &s.render, s.depth, s.keep_stack, &NoProgress).map_err(|e| fail(ctx, e))?;
+        sweep(&s.stream, &s.grid, &hs, &s.render, s.depth, s.keep_stack, &*s.progress).map_err(|e| fail(ctx, e))?;
     ctx.drop_args(3);
     if let Some(stack) = r.stack.take() {
         s.depth_stack = stack;
