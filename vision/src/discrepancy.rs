@@ -148,6 +148,8 @@ fn kernel() -> [f64; 13] {
 /// D = G * m: the blur, zero outside the map, no renormalisation at the borders.
 pub fn density(grid: &GridSpec, magnitude: &[f64]) -> Vec<f64> {
     let (nx, ny) = (grid.nx as usize, grid.ny as usize);
+    // A magnitude of another size is read as zero where it falls short.
+    let at = |k: usize| magnitude.get(k).copied().unwrap_or(0.0);
     let g = kernel();
     let mut rows = vec![0.0; nx * ny];
     for j in 0..ny {
@@ -156,7 +158,7 @@ pub fn density(grid: &GridSpec, magnitude: &[f64]) -> Vec<f64> {
             for (k, w) in g.iter().enumerate() {
                 let ii = i as i64 + k as i64 - 6;
                 if ii >= 0 && (ii as usize) < nx {
-                    s += w * magnitude[ii as usize + nx * j];
+                    s += w * at(ii as usize + nx * j);
                 }
             }
             rows[i + nx * j] = s;
@@ -203,7 +205,11 @@ impl Discrepancy {
 
 /// Magnitude, validity and density of `observed` against `predicted`.
 pub fn discrepancy(observed: &StatsMap, predicted: &StatsMap, settings: &DiscrepancySettings) -> Result<Discrepancy> {
-    if observed.grid.nx != predicted.grid.nx || observed.grid.ny != predicted.grid.ny {
+    if observed.grid.nx != predicted.grid.nx
+        || observed.grid.ny != predicted.grid.ny
+        || observed.cells.len() != observed.grid.cells()
+        || predicted.cells.len() != predicted.grid.cells()
+    {
         return Err(VisionError::InvalidArgument("the predicted map is on another grid".into()));
     }
     let valid: Vec<bool> = observed

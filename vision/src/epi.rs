@@ -164,6 +164,11 @@ pub fn light_slab(
     memory_limit: u64,
 ) -> Result<RgbImage> {
     let (i0, i1, j0, j1) = cells;
+    if i0 > i1 || j0 > j1 || i1 >= grid.nx || j1 >= grid.ny {
+        return Err(VisionError::InvalidArgument(format!(
+            "cells {i0}..={i1} × {j0}..={j1} are not a rectangle on the grid"
+        )));
+    }
     let (cx, cy) = ((i1 - i0 + 1) as usize, (j1 - j0 + 1) as usize);
     let bytes = (cx * cy * bins * bins) as u64 * 32;
     if bytes > memory_limit {

@@ -76,6 +76,9 @@ pub fn capture(
     settings: &ModelSettings,
 ) -> Result<ObjectModel> {
     let g = &observed.grid;
+    if density.len() != g.cells() || predicted.cells.len() != g.cells() || observed.cells.len() != g.cells() {
+        return Err(VisionError::InvalidArgument("the maps of a capture must share one grid".into()));
+    }
     let (nx, ny) = (g.nx as i64, g.ny as i64);
     let mut bbox: Option<(i64, i64, i64, i64)> = None;
     for j in 0..ny {
@@ -197,6 +200,13 @@ pub fn score(
     change: &DiscrepancySettings,
 ) -> f64 {
     let g = &observed.grid;
+    let consistent = observed.cells.len() == g.cells()
+        && predicted.cells.len() == g.cells()
+        && m.density.len() == m.map.cells.len()
+        && m.map.cells.len() == m.map.grid.cells();
+    if !consistent || ![x, y, theta].iter().all(|v| v.is_finite()) {
+        return f64::NEG_INFINITY;
+    }
     let (xc, yc) = g.centre_cell();
     let r = reach(m);
     let (ci, cj) = ((x / g.cell + xc).round() as i64, (y / g.cell + yc).round() as i64);
@@ -365,6 +375,12 @@ pub fn localize(
     change: &DiscrepancySettings,
 ) -> Result<Located> {
     let g = &observed.grid;
+    if density.len() != g.cells() || predicted.cells.len() != g.cells() || observed.cells.len() != g.cells() {
+        return Err(VisionError::InvalidArgument("the scene's maps must share one grid".into()));
+    }
+    if m.density.len() != m.map.cells.len() || m.map.cells.len() != m.map.grid.cells() {
+        return Err(VisionError::InvalidArgument(format!("model `{}` is inconsistent", m.name)));
+    }
     if (m.map.grid.cell - g.cell).abs() > 1e-9 {
         return Err(VisionError::ModelCellSizeMismatch { model: m.map.grid.cell, scene: g.cell });
     }
