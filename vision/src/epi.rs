@@ -31,7 +31,7 @@ pub fn image_epi(stream: &Stream, v: u32, settings: &RenderSettings) -> Result<R
         let runs = ap.runs(v, stream.masks.get(&f.camera));
         for (a, b) in runs {
             for u in a..b {
-                let i = (v as usize * c.width as usize + u as usize) * 3;
+                let Some(i) = f.window(c).offset(u, v) else { continue };
                 let ycc = [f.ycc[i], f.ycc[i + 1], f.ycc[i + 2]].map(f64::from);
                 out.put_pixel(u - ap.cols.0, row as u32, Rgb(ycc_to_rgb(ycc)));
             }
@@ -98,6 +98,7 @@ fn accumulate(
         for v in ap.rows.0..=ap.rows.1 {
             for (a, b) in ap.runs(v, stream.masks.get(&f.camera)) {
                 for u in a..b {
+                    let Some(p) = f.window(cam).offset(u, v) else { continue };
                     let Some(([x, y], _)) = g.hit(FocalSurface::Height(h), ahat[u as usize], bhat[v as usize]) else {
                         continue;
                     };
@@ -107,7 +108,6 @@ fn accumulate(
                     let (sx, sy) = ((g.origin.x - x) / dz, (g.origin.y - y) / dz);
                     let (bx, by) = (bin_of(sx, s_max, bins), bin_of(sy, s_max, bins));
                     let idx = slot * per + if two_d { bx + bins * by } else { bx };
-                    let p = (v as usize * cam.width as usize + u as usize) * 3;
                     let e = &mut out.sums[idx];
                     e[0] += 1;
                     for c in 0..3 {

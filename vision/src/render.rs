@@ -202,7 +202,7 @@ struct Prepared<'a> {
     mask: Option<&'a Mask>,
     ahat: &'a [f64],
     bhat: &'a [f64],
-    width: usize,
+    window: crate::stream::PixelRect,
     /// The camera's height above the table (M frame), for `CameraDepth`'s height layer.
     height: f64,
 }
@@ -225,8 +225,17 @@ impl Worker {
         let mut landed = 0u64;
         for v in p.aperture.rows.0..=p.aperture.rows.1 {
             let row = p.map.row(p.bhat[v as usize]);
-            let line = &p.frame.ycc[v as usize * p.width * 3..(v as usize + 1) * p.width * 3];
+            let w = &p.window;
+            if v < w.v0 || v >= w.v0 + w.height {
+                continue;
+            }
+            let row_start = (v - w.v0) as usize * w.width as usize * 3;
+            let line = &p.frame.ycc[row_start..row_start + w.width as usize * 3];
             for (a, b) in p.aperture.runs(v, p.mask) {
+                let (a, b) = (a.max(w.u0), b.min(w.u0 + w.width));
+                if a >= b {
+                    continue;
+                }
                 cast += u64::from(b - a);
                 for u in a..b {
                     let (x, y) = p.map.at(p.ahat[u as usize], &row);
@@ -236,7 +245,8 @@ impl Worker {
                     }
                     landed += 1;
                     let k = i as usize + nx * j as usize;
-                    let px = &line[u as usize * 3..u as usize * 3 + 3];
+                    let col = (u - w.u0) as usize * 3;
+                    let px = &line[col..col + 3];
                     let c = &mut self.cells[k];
                     let (yy, cb, cr) = (u32::from(px[0]), u32::from(px[1]), u32::from(px[2]));
                     c[0] += 1;
@@ -322,6 +332,14 @@ pub fn render_into(
         else {
             return Err(VisionError::UnknownCamera { index, camera: frame.camera.clone() });
         };
+        let win = frame.window(cam);
+        let inside = ap.cols.0 >= win.u0
+            && ap.cols.1 < win.u0 + win.width
+            && ap.rows.0 >= win.v0
+            && ap.rows.1 < win.v0 + win.height;
+        if !inside && !report.warnings.iter().any(|w| w.starts_with("the aperture is larger than the cropped")) {
+            report.warnings.push("the aperture is larger than the cropped frames: it is clipped to them".into());
+        }
         let t_mc = to_map * frame.pose;
         let g = RayGeometry::new(cam, &t_mc);
         if g.tilt() > settings.max_tilt + 1e-12 {
@@ -342,7 +360,7 @@ pub fn render_into(
             mask: stream.masks.get(&frame.camera),
             ahat,
             bhat,
-            width: cam.width as usize,
+            window: frame.window(cam),
             height: g.origin.z,
         });
     }

@@ -1226,6 +1226,15 @@ const WORDS: &[VisionWord] = &[
         c.push(p);
         Ok(())
     }),
+    w("lf.cropStream", "( rows cols -- )", "keep only the centred rows × cols of every frame's pixels (saves memory; saving still writes the whole images)", |c, s| {
+        let (rows, cols) = c.check(2, "two integers", |a| Some((a[0].as_int()?, a[1].as_int()?)))?;
+        let (Ok(rows), Ok(cols)) = (u32::try_from(rows), u32::try_from(cols)) else {
+            return Err(fail(c, VisionError::InvalidArgument(format!("a crop of {rows} × {cols}"))));
+        };
+        s.stream.crop(rows, cols).map_err(|e| fail(c, e))?;
+        c.drop_args(2);
+        Ok(())
+    }),
     w("lf.saveStream", "( \"dir\" -- )", "write the stream as a folder (index and PNG frames); the folder must be new or empty", save_stream),
     w("lf.loadStream", "( \"dir\" -- nGood nBad )", "replace the stream by the one in a folder; frames loaded and problems (each printed)", |c, s| load_stream(c, s, false)),
     w("lf.appendStream", "( \"dir\" -- nGood nBad )", "add the frames of a stream folder to the current stream", |c, s| load_stream(c, s, true)),

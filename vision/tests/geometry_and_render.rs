@@ -345,3 +345,28 @@ fn frames_far_away_above_the_plane_or_tilted_are_counted() {
         Err(VisionError::InvalidArgument(_))
     ));
 }
+
+#[test]
+fn a_cropped_stream_renders_what_its_window_saw_in_less_memory() {
+    // §5.1 crop, §7.2 clipping: cropping to the aperture changes no sum; a larger aperture is
+    // clipped to the crop with a warning.
+    let cam = CameraModel::baxter_wrist();
+    let full_stream = seeded_stream(&cam);
+    let mut cropped = full_stream.clone();
+    cropped.crop(351, 351).unwrap();
+    assert!(
+        cropped.memory_bytes() * 2 < full_stream.memory_bytes(),
+        "{} vs {}",
+        cropped.memory_bytes(),
+        full_stream.memory_bytes()
+    );
+    let grid = GridSpec::default_at(0.0);
+    let settings = RenderSettings::default();
+    let (a, _) = render(&full_stream, &grid, FocalSurface::Height(0.0), &settings, &NoProgress).unwrap();
+    let (b, r) = render(&cropped, &grid, FocalSurface::Height(0.0), &settings, &NoProgress).unwrap();
+    assert_eq!(a.sums, b.sums);
+    assert!(r.warnings.is_empty(), "{:?}", r.warnings);
+    let (c, r) = render(&cropped, &grid, FocalSurface::Height(0.0), &full(&cam), &NoProgress).unwrap();
+    assert_eq!(c.sums, a.sums, "the full aperture sees only the window");
+    assert!(r.warnings.iter().any(|w| w.contains("cropped")), "{:?}", r.warnings);
+}

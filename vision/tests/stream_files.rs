@@ -95,7 +95,10 @@ fn a_missing_or_wrong_sized_image_costs_only_its_frame() {
             Problem::SizeMismatch { index: 5, expected: (640, 400), found: (320, 200) },
         ]
     );
-    assert!(matches!(Stream::load(&d, LoadOptions { strict: true }), Err(VisionError::StreamInvalid { .. })));
+    assert!(matches!(
+        Stream::load(&d, LoadOptions { strict: true, ..LoadOptions::default() }),
+        Err(VisionError::StreamInvalid { .. })
+    ));
 }
 
 #[test]

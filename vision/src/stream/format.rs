@@ -100,6 +100,8 @@ impl Problem {
 pub struct LoadOptions {
     /// Any problem (other than a note) is an error.
     pub strict: bool,
+    /// Keep only the centred (rows, cols) of every frame (`Stream::crop`).
+    pub crop: Option<(u32, u32)>,
 }
 
 /// A loaded stream and what was wrong with it.
@@ -315,6 +317,9 @@ impl Stream {
         // Stable: ties keep index order.
         frames.sort_by(|a, b| a.t.total_cmp(&b.t));
         stream.frames = frames;
+        if let Some((rows, cols)) = options.crop {
+            stream.crop(rows, cols)?;
+        }
         if options.strict && problems.iter().any(|p| !p.is_note()) {
             return Err(VisionError::StreamInvalid {
                 problems: problems.iter().filter(|p| !p.is_note()).map(ToString::to_string).collect(),
@@ -520,5 +525,8 @@ fn frame_from(
     let rgb = decoded.to_rgb8();
     let ycc: Vec<u8> = rgb.as_raw().chunks_exact(3).flat_map(|p| rgb_to_ycc([p[0], p[1], p[2]])).collect();
     // Unknown keys are notes, not reasons to skip the frame.
-    Ok((Frame { camera, t, pose, ee_pose, ycc: Arc::from(ycc), source: FrameSource::File(path) }, problems))
+    Ok((
+        Frame { camera, t, pose, ee_pose, ycc: Arc::from(ycc), window: None, source: FrameSource::File(path) },
+        problems,
+    ))
 }

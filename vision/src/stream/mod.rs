@@ -24,8 +24,29 @@ pub enum FrameSource {
     Rgb(Arc<[u8]>),
 }
 
+/// The pixels a frame keeps: columns u0 … u0 + width − 1, rows v0 … v0 + height − 1.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PixelRect {
+    pub u0: u32,
+    pub v0: u32,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl PixelRect {
+    pub fn full(cam: &CameraModel) -> PixelRect {
+        PixelRect { u0: 0, v0: 0, width: cam.width, height: cam.height }
+    }
+
+    /// The (Y, Cb, Cr) bytes of pixel (u, v) of the image, when the window kept it.
+    pub fn offset(&self, u: u32, v: u32) -> Option<usize> {
+        let inside = u >= self.u0 && v >= self.v0 && u < self.u0 + self.width && v < self.v0 + self.height;
+        inside.then(|| ((v - self.v0) as usize * self.width as usize + (u - self.u0) as usize) * 3)
+    }
+}
+
 /// One image with its camera pose: T_BC (and T_BE when known), pixels as interleaved
-/// (Y, Cb, Cr) bytes, row-major.
+/// (Y, Cb, Cr) bytes, row-major, of the retained window.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Frame {
     pub camera: CameraId,
@@ -33,14 +54,29 @@ pub struct Frame {
     pub pose: Iso3,
     pub ee_pose: Option<Iso3>,
     pub ycc: Arc<[u8]>,
+    /// The retained pixels (the whole image unless the stream was cropped).
+    pub window: Option<PixelRect>,
     pub source: FrameSource,
 }
 
 impl Frame {
+    /// The retained window (the whole image of `cam` when not cropped).
+    pub fn window(&self, cam: &CameraModel) -> PixelRect {
+        self.window.unwrap_or_else(|| PixelRect::full(cam))
+    }
+
     /// A frame from 8-bit RGB pixels (converted once, §4; the RGB is kept for saving).
     pub fn from_rgb(camera: &str, t: f64, pose: Iso3, ee_pose: Option<Iso3>, rgb: &[u8]) -> Frame {
         let ycc: Vec<u8> = rgb.chunks_exact(3).flat_map(|p| rgb_to_ycc([p[0], p[1], p[2]])).collect();
-        Frame { camera: camera.into(), t, pose, ee_pose, ycc: ycc.into(), source: FrameSource::Rgb(rgb.into()) }
+        Frame {
+            camera: camera.into(),
+            t,
+            pose,
+            ee_pose,
+            ycc: ycc.into(),
+            window: None,
+            source: FrameSource::Rgb(rgb.into()),
+        }
     }
 
     /// A frame whose camera pose follows from the end-effector pose: T_BC = T_BE ∘ T_EC.
@@ -152,7 +188,14 @@ impl Stream {
         let Some(cam) = self.cameras.get(&frame.camera) else {
             return Err(VisionError::UnknownCamera { index, camera: frame.camera.clone() });
         };
-        let expected = cam.width as usize * cam.height as usize * 3;
+        let w = frame.window(cam);
+        if w.u0 + w.width > cam.width || w.v0 + w.height > cam.height {
+            return Err(VisionError::InvalidArgument(format!(
+                "frame {index}'s window lies outside camera `{}`",
+                cam.id
+            )));
+        }
+        let expected = w.width as usize * w.height as usize * 3;
         if frame.ycc.len() != expected {
             return Err(VisionError::InvalidArgument(format!(
                 "frame {index} has {} bytes of pixels; camera `{}` needs {expected}",
@@ -170,6 +213,45 @@ impl Stream {
 
     pub fn len(&self) -> usize {
         self.frames.len()
+    }
+
+    /// Keeps only the centred window of `rows` × `cols` (§7.2's centring) of every frame's pixels;
+    /// irreversible (saving still writes the full original images).
+    pub fn crop(&mut self, rows: u32, cols: u32) -> Result<()> {
+        if rows == 0 || cols == 0 {
+            return Err(VisionError::InvalidArgument(format!("a crop of {rows} × {cols}")));
+        }
+        let cameras = &self.cameras;
+        for f in &mut self.frames {
+            let Some(cam) = cameras.get(&f.camera) else { continue };
+            let old = f.window(cam);
+            let centred = |c: f64, size: u32, lo: u32, len: u32| -> (u32, u32) {
+                let start = (c.round() as i64 - i64::from(size / 2)).max(i64::from(lo));
+                let end = (start + i64::from(size)).min(i64::from(lo + len));
+                (start as u32, (end - start).max(0) as u32)
+            };
+            let (u0, w) = centred(cam.principal[0], cols, old.u0, old.width);
+            let (v0, h) = centred(cam.principal[1], rows, old.v0, old.height);
+            let new = PixelRect { u0, v0, width: w, height: h };
+            let mut ycc = Vec::with_capacity(w as usize * h as usize * 3);
+            for v in v0..v0 + h {
+                for u in u0..u0 + w {
+                    if let Some(k) = old.offset(u, v) {
+                        ycc.extend_from_slice(&f.ycc[k..k + 3]);
+                    }
+                }
+            }
+            f.ycc = ycc.into();
+            f.window = Some(new);
+        }
+        Ok(())
+    }
+
+    /// The bytes of decoded pixels, masks and per-frame records (T10d).
+    pub fn memory_bytes(&self) -> usize {
+        let pixels: usize = self.frames.iter().map(|f| f.ycc.len()).sum();
+        let masks: usize = self.masks.values().map(|m| m.rows.iter().map(|r| r.len() * 8 + 24).sum::<usize>()).sum();
+        pixels + masks + self.frames.len() * std::mem::size_of::<Frame>()
     }
 
     pub fn is_empty(&self) -> bool {
