@@ -497,6 +497,85 @@ impl SceneSpec {
     }
 }
 
+/// A scene file (JSON): the table, the objects by name with their poses, and optionally a seed
+/// (else the word's seed):
+/// `{"table": "magic_paper" | {"uniform": [r, g, b]}, "objects": [{"name": "clampS", "x": 0.02,
+/// "y": -0.03, "theta": 0.5}], "seed": 3}`.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SceneFile {
+    #[serde(default)]
+    table: Option<serde_json::Value>,
+    #[serde(default)]
+    objects: Vec<ObjectEntry>,
+    seed: Option<u64>,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ObjectEntry {
+    name: String,
+    x: f64,
+    y: f64,
+    #[serde(default)]
+    theta: f64,
+}
+
+impl SceneSpec {
+    /// A scene from the JSON text of a scene file.
+    pub fn from_json(text: &str, seed: u64) -> Result<SceneSpec> {
+        let bad = |m: String| VisionError::InvalidArgument(format!("scene file: {m}"));
+        let f: SceneFile = serde_json::from_str(text).map_err(|e| bad(e.to_string()))?;
+        let table = match &f.table {
+            None => Table::MagicPaper,
+            Some(serde_json::Value::String(s)) if s == "magic_paper" => Table::MagicPaper,
+            Some(v) => match v.get("uniform").and_then(|c| serde_json::from_value::<[f64; 3]>(c.clone()).ok()) {
+                Some(c) if c.iter().all(|x| (0.0..=255.0).contains(x)) => Table::Uniform(c),
+                _ => return Err(bad(format!("a table is \"magic_paper\" or {{\"uniform\": [r, g, b]}}, not {v}"))),
+            },
+        };
+        let mut objects = vec![];
+        for o in f.objects {
+            let kind = object_kind(&o.name).ok_or_else(|| bad(format!("unknown object `{}`", o.name)))?;
+            if ![o.x, o.y, o.theta].iter().all(|v| v.is_finite()) {
+                return Err(bad(format!("object `{}` has a non-finite pose", o.name)));
+            }
+            objects.push(Placed { kind, x: o.x, y: o.y, theta: o.theta });
+        }
+        Ok(SceneSpec { table, objects, seed: f.seed.unwrap_or(seed) })
+    }
+}
+
+impl ScanSpec {
+    /// A scan from JSON: `{"spiral": {"frames": 64, "step": 0.01625}}`, `{"line": {"frames": 48,
+    /// "length": 0.28}}` or `{"point": {"frames": 40, "jitter": 0.0003}}` (sizes optional).
+    pub fn from_json(text: &str) -> Result<ScanSpec> {
+        let bad = |m: String| VisionError::InvalidArgument(format!("scan file: {m}"));
+        let v: serde_json::Value = serde_json::from_str(text).map_err(|e| bad(e.to_string()))?;
+        let obj = v.as_object().filter(|o| o.len() == 1).ok_or_else(|| bad("one of spiral, line or point".into()))?;
+        let (kind, args) = obj.iter().next().ok_or_else(|| bad("empty".into()))?;
+        let frames =
+            args.get("frames").and_then(serde_json::Value::as_u64).ok_or_else(|| bad("`frames` is required".into()))?
+                as usize;
+        let num = |k: &str, d: f64| args.get(k).and_then(serde_json::Value::as_f64).unwrap_or(d);
+        let spec = match kind.as_str() {
+            "spiral" => ScanSpec::Spiral { frames, step: num("step", 0.01625) },
+            "line" => ScanSpec::Line { frames, length: num("length", 0.28) },
+            "point" => ScanSpec::Point { frames, jitter: num("jitter", 0.0003) },
+            other => return Err(bad(format!("unknown scan `{other}`"))),
+        };
+        let ok = match spec {
+            ScanSpec::Spiral { frames, step } => frames >= 2 && step > 0.0 && step.is_finite(),
+            ScanSpec::Line { frames, length } => frames >= 2 && length > 0.0 && length.is_finite(),
+            ScanSpec::Point { frames, jitter } => frames >= 1 && jitter >= 0.0 && jitter.is_finite(),
+        };
+        if !ok || frames > 100_000 {
+            return Err(bad(format!("{spec:?} is not a usable scan")));
+        }
+        Ok(spec)
+    }
+}
+
 /// The end-effector pose of a scan at (x, y): straight down from 0.3883 m, yaw 0.
 pub fn ee_pose(x: f64, y: f64) -> Iso3 {
     let crane = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(0.0, 0.0, 1.0, 0.0));

@@ -338,8 +338,22 @@ fn synth_stream(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> 
         (Value::Str(x), Value::Str(y), Value::Int(z)) => Some((x.to_string(), y.to_string(), *z)),
         _ => None,
     })?;
-    let spec = SceneSpec::preset(&scene, seed as u64).map_err(|e| fail(ctx, e))?;
-    let scan = ScanSpec::parse(&scan).map_err(|e| fail(ctx, e))?;
+    // A preset name, or the path of a JSON file (relative to the data folder).
+    let read = |p: &str| std::fs::read_to_string(s.path(p));
+    let spec = if scene.ends_with(".json") {
+        let text = read(&scene).map_err(|e| ctx.error(format!("{scene}: {e}")))?;
+        SceneSpec::from_json(&text, seed as u64)
+    } else {
+        SceneSpec::preset(&scene, seed as u64)
+    }
+    .map_err(|e| fail(ctx, e))?;
+    let scan = if scan.ends_with(".json") {
+        let text = read(&scan).map_err(|e| ctx.error(format!("{scan}: {e}")))?;
+        ScanSpec::from_json(&text)
+    } else {
+        ScanSpec::parse(&scan)
+    }
+    .map_err(|e| fail(ctx, e))?;
     let cam = s.camera.clone().unwrap_or_else(CameraModel::baxter_wrist);
     if s.stream.cameras.get(&cam.id).is_some_and(|c| *c != cam) {
         return Err(fail(
@@ -1177,7 +1191,7 @@ const WORDS: &[VisionWord] = &[
     w(
         "lf.synthStream",
         "( \"scene\" \"scan\" seed -- n )",
-        "append a synthetic scan (Standard quality) seen by the focused camera (else baxter_wrist); scene = flat, calib, objects10 or an object name; scan = \"spiral N\", \"line N\" or \"point N\"; pushes the frames added",
+        "append a synthetic scan (Standard quality) seen by the focused camera (else baxter_wrist); scene = flat, calib, objects10, an object name or a .json scene file; scan = \"spiral N\", \"line N\", \"point N\" or a .json scan file; pushes the frames added",
         synth_stream,
     ),
     w("clearStreamBuffers", "( -- )", "empty the current stream", |_, s| {

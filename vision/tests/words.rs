@@ -293,3 +293,27 @@ fn epis_and_slabs_are_written_through_the_words() {
     let e = run(&mut vm, "999 \"x.png\" lf.imageEpi").unwrap();
     assert!(e.contains("row 999 is outside"), "{e}");
 }
+
+#[test]
+fn scenes_and_scans_can_be_json_files() {
+    let d = scratch("json");
+    std::fs::write(
+        d.join("two.json"),
+        r#"{"table": {"uniform": [150, 150, 150]}, "objects": [{"name": "clampS", "x": 0.03, "y": 0.0}, {"name": "duckie", "x": -0.05, "y": 0.02}]}"#,
+    )
+    .unwrap();
+    std::fs::write(d.join("scan.json"), r#"{"line": {"frames": 6, "length": 0.1}}"#).unwrap();
+    std::fs::write(d.join("bad.json"), r#"{"objects": [{"name": "unicorn", "x": 0, "y": 0}]}"#).unwrap();
+    let (mut vm, _) = machine(&d);
+    let program =
+        "\"ci_wrist\" lf.setCamera \"two.json\" \"scan.json\" 3 lf.synthStream 200 sceneSetAngularApertureRows
+        320 sceneSetAngularApertureCols 0 lf.render 0.03 0 lf.heightAt";
+    assert_eq!(run(&mut vm, program), None);
+    assert_eq!(stack(&vm)[0], "6");
+    vm.clear_stacks();
+    let e = run(&mut vm, "\"bad.json\" \"spiral 4\" 1 lf.synthStream").unwrap();
+    assert!(e.contains("unknown object `unicorn`"), "{e}");
+    vm.clear_stacks();
+    let e = run(&mut vm, "\"missing.json\" \"spiral 4\" 1 lf.synthStream").unwrap();
+    assert!(e.contains("missing.json"), "{e}");
+}
