@@ -484,16 +484,20 @@ impl SceneSpec {
         let mut stream = Stream::new();
         stream.add_camera(cam.clone())?;
         stream.masks.insert(cam.id.clone(), gripper_mask(cam)?);
+        let mut true_cameras = Vec::with_capacity(n);
         for f in 0..n {
             let t = f as f64 / 30.0 + 0.004;
             let truth = true_at(t);
+            true_cameras.push(truth * cam.hand_offset);
             let image = self.render_frame(cam, &(truth * cam.hand_offset), f as u64, quality);
             let Some(recorded) = interpolate_pose(&samples, t, 0.1) else {
                 return Err(VisionError::InvalidArgument(format!("frame {f} at {t} s has no pose samples around it")));
             };
             stream.push(Frame::from_ee_pose(cam, t, recorded, &image.rgb))?;
         }
-        Ok((stream, GroundTruth::at_grid(self, grid)))
+        let mut truth = GroundTruth::at_grid(self, grid);
+        truth.count_visibility(self, cam, &true_cameras);
+        Ok((stream, truth))
     }
 }
 
@@ -709,6 +713,9 @@ pub struct GroundTruth {
     pub albedo: Vec<[f32; 3]>,
     /// (name, x, y, θ, height).
     pub objects: Vec<(String, f64, f64, f64, f64)>,
+    /// Per cell, the frames that saw its top-most surface point: inside the image, outside the
+    /// gripper, unoccluded (empty until counted).
+    pub visibility: Vec<u32>,
 }
 
 impl GroundTruth {
@@ -751,6 +758,66 @@ impl GroundTruth {
         }
         let objects =
             scene.objects.iter().map(|o| (o.kind.name.to_string(), o.x, o.y, o.theta, o.kind.height)).collect();
-        GroundTruth { grid: grid.clone(), height, label, albedo, objects }
+        GroundTruth { grid: grid.clone(), height, label, albedo, objects, visibility: vec![] }
+    }
+
+    /// Counts, per cell, the camera poses (map frame) that see its top-most surface point.
+    pub fn count_visibility(&mut self, scene: &SceneSpec, cam: &CameraModel, cameras: &[Iso3]) {
+        let grid = &self.grid;
+        let heights = &self.height;
+        self.visibility = (0..grid.cells())
+            .into_par_iter()
+            .map(|k| {
+                let (x, y) = grid.cell_centre(k as u32 % grid.nx, k as u32 / grid.nx);
+                let p = grid.anchor * Point3::new(x, y, f64::from(heights[k]));
+                cameras
+                    .iter()
+                    .filter(|t| {
+                        let pc = t.inverse() * p;
+                        let Some([u, v]) = cam.project(&pc.coords) else { return false };
+                        let inside =
+                            u >= -0.5 && v >= -0.5 && u < f64::from(cam.width) - 0.5 && v < f64::from(cam.height) - 0.5;
+                        if !inside || under_gripper(cam, u, v) {
+                            return false;
+                        }
+                        let o = Point3::from(t.translation.vector);
+                        let d = p - o;
+                        let dist = d.norm();
+                        // Unoccluded: the first surface along the ray is the point itself.
+                        scene.trace(&o, &(d / dist)).is_some_and(|(tt, _, _)| tt >= dist - 1e-6)
+                    })
+                    .count() as u32
+            })
+            .collect();
+    }
+
+    /// Writes `truth/truth.json` (grid, objects, layer names) and `truth/layers.bin`
+    /// (little-endian f32 arrays in the listed order, cell order) under `dir`.
+    pub fn save(&self, dir: &std::path::Path) -> Result<()> {
+        let io = |e: std::io::Error| VisionError::Io { path: dir.display().to_string(), reason: e.to_string() };
+        let t = dir.join("truth");
+        std::fs::create_dir_all(&t).map_err(io)?;
+        let a = self.grid.anchor.translation.vector;
+        let q = self.grid.anchor.rotation.quaternion();
+        let mut layers = vec!["albedo_r", "albedo_g", "albedo_b", "height", "label"];
+        if !self.visibility.is_empty() {
+            layers.push("visibility");
+        }
+        let index = serde_json::json!({
+            "grid": { "cell": self.grid.cell, "nx": self.grid.nx, "ny": self.grid.ny,
+                      "anchor": { "p": [a.x, a.y, a.z], "q": [q.i, q.j, q.k, q.w] } },
+            "objects": self.objects.iter().map(|(n, x, y, th, h)| serde_json::json!({"name": n, "x": x, "y": y, "theta": th, "height": h})).collect::<Vec<_>>(),
+            "layers": layers,
+        });
+        let text = serde_json::to_string_pretty(&index).map_err(|e| VisionError::InvalidArgument(e.to_string()))?;
+        std::fs::write(t.join("truth.json"), text + "\n").map_err(io)?;
+        let mut bytes = Vec::with_capacity(self.height.len() * 4 * layers.len());
+        for c in 0..3 {
+            bytes.extend(self.albedo.iter().flat_map(|a| a[c].to_le_bytes()));
+        }
+        bytes.extend(self.height.iter().flat_map(|h| h.to_le_bytes()));
+        bytes.extend(self.label.iter().flat_map(|l| f32::from(*l).to_le_bytes()));
+        bytes.extend(self.visibility.iter().flat_map(|v| (*v as f32).to_le_bytes()));
+        std::fs::write(t.join("layers.bin"), bytes).map_err(io)
     }
 }

@@ -186,3 +186,28 @@ fn ml_and_marginal_depth_find_the_object_tops_and_the_table() {
         assert!(table_ok >= 0.90, "{name}: table within 5 mm {table_ok}");
     }
 }
+
+#[test]
+fn every_cell_the_spiral_covers_was_seen_and_the_truth_is_written() {
+    // §23 test 45 (visibility) and §17.6's truth files.
+    let (stream, truth) = flat();
+    let grid = &truth.grid;
+    assert_eq!(truth.visibility.len(), grid.cells());
+    for j in 0..grid.ny {
+        for i in 0..grid.nx {
+            let (x, y) = grid.cell_centre(i, j);
+            if x.abs() <= 0.14 && y.abs() <= 0.14 {
+                assert!(truth.visibility[grid.index(i, j)] > 0, "cell {i} {j}");
+            }
+        }
+    }
+    assert!(truth.visibility.iter().all(|v| *v as usize <= stream.len()));
+    let dir = std::env::temp_dir().join(format!("back-vision-truth-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    truth.save(&dir).unwrap();
+    let index: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("truth/truth.json")).unwrap()).unwrap();
+    let layers = index["layers"].as_array().unwrap().len();
+    assert_eq!(layers, 6);
+    assert_eq!(std::fs::metadata(dir.join("truth/layers.bin")).unwrap().len() as usize, 4 * layers * grid.cells());
+}
