@@ -100,3 +100,22 @@ fn a_simulated_arm_scans_the_table_into_a_synthetic_photograph() {
         assert!((got - want).abs() <= 0.003 + 0.001, "footprint edge {got:.4} vs {want} ({red:?})");
     }
 }
+
+#[test]
+fn the_light_field_example_writes_its_two_images() {
+    let d = scratch("light_field_example");
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let o = Command::new(env!("CARGO_BIN_EXE_back"))
+        .args(["--robot", "baxter_left", "--scene"])
+        .arg(root.join("robots/scenes/raster.toml"))
+        .arg("--fast")
+        .arg(root.join("examples/baxter_light_field.back"))
+        .current_dir(&d)
+        .output()
+        .expect("back runs");
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    for f in ["light-field-table.png", "light-field-depth.png"] {
+        let img = image::open(d.join(f)).expect(f).to_rgb8();
+        assert_eq!(img.dimensions(), (101, 101), "{f}");
+    }
+}
