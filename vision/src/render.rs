@@ -199,7 +199,9 @@ struct Prepared<'a> {
     frame: &'a Frame,
     map: CellMap,
     aperture: Aperture,
-    mask: Option<&'a Mask>,
+    /// The usable column runs of each aperture row (aperture, baffle and mask), from row
+    /// `aperture.rows.0`.
+    runs: &'a [Vec<(u32, u32)>],
     ahat: &'a [f64],
     bhat: &'a [f64],
     window: crate::stream::PixelRect,
@@ -231,23 +233,27 @@ impl Worker {
             }
             let row_start = (v - w.v0) as usize * w.width as usize * 3;
             let line = &p.frame.ycc[row_start..row_start + w.width as usize * 3];
-            for (a, b) in p.aperture.runs(v, p.mask) {
+            for &(a, b) in &p.runs[(v - p.aperture.rows.0) as usize] {
                 let (a, b) = (a.max(w.u0), b.min(w.u0 + w.width));
                 if a >= b {
                     continue;
                 }
                 cast += u64::from(b - a);
-                for u in a..b {
-                    let (x, y) = p.map.at(p.ahat[u as usize], &row);
+                // The same arithmetic as `CellMap::at`, with the matrix entries in registers and
+                // the pixels walked without index checks.
+                let (k00, k10, k20) = (p.map.k[(0, 0)], p.map.k[(1, 0)], p.map.k[(2, 0)]);
+                let ahat = &p.ahat[a as usize..b as usize];
+                let pixels = line[(a - w.u0) as usize * 3..(b - w.u0) as usize * 3].chunks_exact(3);
+                for (&ah, px) in ahat.iter().zip(pixels) {
+                    let r = 1.0 / (k20 * ah + row[2]);
+                    let (x, y) = ((k00 * ah + row[0]) * r, (k10 * ah + row[1]) * r);
                     let (i, j) = (x.floor(), y.floor());
                     if !(i >= 0.0 && j >= 0.0 && i < nxf && j < nyf) {
                         continue;
                     }
                     landed += 1;
                     let k = i as usize + nx * j as usize;
-                    let col = (u - w.u0) as usize * 3;
-                    let px = &line[col..col + 3];
-                    let c = &mut self.cells[k];
+                    let Some(c) = self.cells.get_mut(k) else { continue };
                     let (yy, cb, cr) = (u32::from(px[0]), u32::from(px[1]), u32::from(px[2]));
                     c[0] += 1;
                     c[1] += yy;
@@ -322,13 +328,14 @@ pub fn render_into(
                 settings.aperture[0], settings.aperture[1], cam.width, cam.height
             ));
         }
-        tables.insert(id.clone(), (cam.tables(), ap));
+        let runs: Vec<Vec<(u32, u32)>> = (ap.rows.0..=ap.rows.1).map(|v| ap.runs(v, stream.masks.get(id))).collect();
+        tables.insert(id.clone(), (cam.tables(), ap, runs));
     }
     let to_map = grid.anchor.inverse();
     let mut prepared = vec![];
     for &index in &selected {
         let frame = &stream.frames[index];
-        let (Some(cam), Some(((ahat, bhat), ap))) = (stream.cameras.get(&frame.camera), tables.get(&frame.camera))
+        let (Some(cam), Some(((ahat, bhat), ap, runs))) = (stream.cameras.get(&frame.camera), tables.get(&frame.camera))
         else {
             return Err(VisionError::UnknownCamera { index, camera: frame.camera.clone() });
         };
@@ -357,7 +364,7 @@ pub fn render_into(
             frame,
             map: CellMap::new(&g, &grid, surface),
             aperture: *ap,
-            mask: stream.masks.get(&frame.camera),
+            runs,
             ahat,
             bhat,
             window: frame.window(cam),
