@@ -335,7 +335,8 @@ pub fn render_into(
     let mut prepared = vec![];
     for &index in &selected {
         let frame = &stream.frames[index];
-        let (Some(cam), Some(((ahat, bhat), ap, runs))) = (stream.cameras.get(&frame.camera), tables.get(&frame.camera))
+        let (Some(cam), Some(((ahat, bhat), ap, runs))) =
+            (stream.cameras.get(&frame.camera), tables.get(&frame.camera))
         else {
             return Err(VisionError::UnknownCamera { index, camera: frame.camera.clone() });
         };
