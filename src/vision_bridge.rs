@@ -26,6 +26,11 @@ fn vision_model(id: &str, m: &back_robots::capability::CameraModel, hand_offset:
     }
 }
 
+/// BGR pixels as RGB, or RGB as BGR (the same swap).
+fn swap_red_blue(pixels: &[u8]) -> Vec<u8> {
+    pixels.chunks_exact(3).flat_map(|p| [p[2], p[1], p[0]]).collect()
+}
+
 /// A robot's camera capability as a feed: its frames carry their EE pose, and their BGR
 /// becomes RGB.
 pub struct RobotCameraFeed {
@@ -47,7 +52,7 @@ impl CameraFeed for RobotCameraFeed {
                 t: f.stamp,
                 width: f.width,
                 height: f.height,
-                rgb: f.bgr.chunks_exact(3).flat_map(|p| [p[2], p[1], p[0]]).collect(),
+                rgb: swap_red_blue(&f.bgr),
                 ee_pose: Some(f.ee_pose),
             })
             .collect();
@@ -101,7 +106,7 @@ impl FrameRenderer for VisionRenderer {
         let cam = vision_model("render", model, back_vision::Iso3::identity());
         let frame = self.frames.fetch_add(1, Ordering::Relaxed);
         let image = spec.render_frame(&cam, &t_mc, frame, self.quality);
-        image.rgb.chunks_exact(3).flat_map(|p| [p[2], p[1], p[0]]).collect()
+        swap_red_blue(&image.rgb)
     }
 }
 

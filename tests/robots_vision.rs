@@ -24,18 +24,22 @@ deactivateSensorStreaming lf.recordStats
 0.05 lf.render "top.png" sceneSaveObservedMapImage
 "#;
 
+/// `back --robot baxter_left --scene raster.toml --fast PROGRAM [--stack]` in `dir`.
+fn run_on_raster_scene(program: &std::path::Path, stack: bool, dir: &std::path::Path) -> std::process::Output {
+    let scene = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/scenes/raster.toml");
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_back"));
+    cmd.args(["--robot", "baxter_left", "--scene"]).arg(&scene).arg("--fast").arg(program);
+    if stack {
+        cmd.arg("--stack");
+    }
+    cmd.current_dir(dir).output().expect("back runs")
+}
+
 #[test]
 fn a_simulated_arm_scans_the_table_into_a_synthetic_photograph() {
     let d = scratch("robots_vision");
     std::fs::write(d.join("scan.back"), PROGRAM).expect("program");
-    let scene = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots/scenes/raster.toml");
-    let o = Command::new(env!("CARGO_BIN_EXE_back"))
-        .args(["--robot", "baxter_left", "--scene"])
-        .arg(&scene)
-        .args(["--fast", "scan.back", "--stack"])
-        .current_dir(&d)
-        .output()
-        .expect("back runs");
+    let o = run_on_raster_scene(std::path::Path::new("scan.back"), true, &d);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     let st: Vec<i64> = text(&o.stdout).lines().map(|l| l.parse().expect("an Int")).collect();
     let (kept, dropped, used, skipped, rays) = (st[0], st[1], st[2], st[3], st[4]);
@@ -104,15 +108,8 @@ fn a_simulated_arm_scans_the_table_into_a_synthetic_photograph() {
 #[test]
 fn the_light_field_example_writes_its_two_images() {
     let d = scratch("light_field_example");
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let o = Command::new(env!("CARGO_BIN_EXE_back"))
-        .args(["--robot", "baxter_left", "--scene"])
-        .arg(root.join("robots/scenes/raster.toml"))
-        .arg("--fast")
-        .arg(root.join("examples/baxter_light_field.back"))
-        .current_dir(&d)
-        .output()
-        .expect("back runs");
+    let example = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/baxter_light_field.back");
+    let o = run_on_raster_scene(&example, false, &d);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
     for f in ["light-field-table.png", "light-field-depth.png"] {
         let img = image::open(d.join(f)).expect(f).to_rgb8();

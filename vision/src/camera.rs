@@ -44,17 +44,16 @@ impl CameraModel {
         }
     }
 
-    /// The half-size wrist camera of the CI corpora, 320 × 200.
+    /// The half-size wrist camera of the CI corpora, 320 × 200: Baxter's with pixels twice as
+    /// large.
     pub fn ci_wrist() -> CameraModel {
         CameraModel {
             id: "ci_wrist".into(),
             width: 320,
             height: 200,
             mu: [0.0048, 0.0049],
-            kappa: [0.0, 0.0],
             principal: [160.0, 100.0],
-            perm: [[0, 1], [-1, 0]],
-            hand_offset: wrist_offset(),
+            ..CameraModel::baxter_wrist()
         }
     }
 

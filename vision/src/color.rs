@@ -11,6 +11,11 @@ pub fn rgb_to_ycc(rgb: [u8; 3]) -> [u8; 3] {
     [y.clamp(0, 255) as u8, cb as u8, cr as u8]
 }
 
+/// Interleaved 8-bit RGB pixels as interleaved (Y, Cb, Cr), converted once (§4).
+pub fn rgb_to_ycc_pixels(rgb: &[u8]) -> Vec<u8> {
+    rgb.chunks_exact(3).flat_map(|p| rgb_to_ycc([p[0], p[1], p[2]])).collect()
+}
+
 /// The display inverse: real-valued, rounded half up and clamped. Lossy by a few DN.
 pub fn ycc_to_rgb(ycc: [f64; 3]) -> [u8; 3] {
     let [y, cb, cr] = ycc;

@@ -65,18 +65,26 @@ impl Default for DiscrepancySettings {
 }
 
 /// ln N(x; μ, s²).
-fn ln_normal(x: f64, mu: f64, s2: f64) -> f64 {
+pub(crate) fn ln_normal(x: f64, mu: f64, s2: f64) -> f64 {
     -(x - mu) * (x - mu) / (2.0 * s2) - 0.5 * (std::f64::consts::TAU * s2).ln()
+}
+
+impl DiscrepancySettings {
+    /// s² per channel of a predicted cell: the regularised variance of §10.2 (also the
+    /// prediction's side of a model's score, §11.3).
+    pub fn predicted_variance(&self, predicted: &CellStats) -> [f64; 3] {
+        let r = [self.std_dev[0], self.std_dev[1], self.std_dev[1]];
+        [0, 1, 2].map(|c| match self.regularisation {
+            Regularisation::Replace => r[c] * r[c],
+            Regularisation::Additive => predicted.var[c] + r[c] * r[c],
+            Regularisation::Own => predicted.var[c],
+        })
+    }
 }
 
 /// The probability that the observed cell differs from the predicted one (§10.2).
 pub fn change_probability(observed: &CellStats, predicted: &CellStats, settings: &DiscrepancySettings) -> f64 {
-    let r = [settings.std_dev[0], settings.std_dev[1], settings.std_dev[1]];
-    let s2 = [0, 1, 2].map(|c| match settings.regularisation {
-        Regularisation::Replace => r[c] * r[c],
-        Regularisation::Additive => predicted.var[c] + r[c] * r[c],
-        Regularisation::Own => predicted.var[c],
-    });
+    let s2 = settings.predicted_variance(predicted);
     let ln_l = [0, 1, 2].map(|c| {
         let extra = if settings.mode == DiscrepancyMode::Dot { observed.var[c] } else { 0.0 };
         ln_normal(observed.mean[c], predicted.mean[c], s2[c] + extra)
@@ -149,35 +157,28 @@ fn kernel() -> [f64; 13] {
 pub fn density(grid: &GridSpec, magnitude: &[f64]) -> Vec<f64> {
     let (nx, ny) = (grid.nx as usize, grid.ny as usize);
     // A magnitude of another size is read as zero where it falls short.
-    let at = |k: usize| magnitude.get(k).copied().unwrap_or(0.0);
+    let m: Vec<f64> = (0..nx * ny).map(|k| magnitude.get(k).copied().unwrap_or(0.0)).collect();
+    let rows = blur(&m, nx, ny, 1, nx);
+    blur(&rows, nx, ny, nx, ny)
+}
+
+/// One pass of the 13-tap kernel along an axis of `len` cells whose neighbours are `stride`
+/// apart in the row-major nx × ny values.
+fn blur(values: &[f64], nx: usize, ny: usize, stride: usize, len: usize) -> Vec<f64> {
     let g = kernel();
-    let mut rows = vec![0.0; nx * ny];
-    for j in 0..ny {
-        for i in 0..nx {
-            let mut s = 0.0;
-            for (k, w) in g.iter().enumerate() {
-                let ii = i as i64 + k as i64 - 6;
-                if ii >= 0 && (ii as usize) < nx {
-                    s += w * at(ii as usize + nx * j);
-                }
-            }
-            rows[i + nx * j] = s;
-        }
-    }
-    let mut out = vec![0.0; nx * ny];
-    for j in 0..ny {
-        for i in 0..nx {
-            let mut s = 0.0;
-            for (k, w) in g.iter().enumerate() {
-                let jj = j as i64 + k as i64 - 6;
-                if jj >= 0 && (jj as usize) < ny {
-                    s += w * rows[i + nx * jj as usize];
-                }
-            }
-            out[i + nx * j] = s;
-        }
-    }
-    out
+    (0..nx * ny)
+        .map(|k| {
+            // Position along the axis: the column for rows (stride 1), the row for columns.
+            let at = (k / stride) % len;
+            g.iter()
+                .enumerate()
+                .filter_map(|(t, w)| {
+                    let p = at as i64 + t as i64 - 6;
+                    (p >= 0 && (p as usize) < len).then(|| w * values[k - at * stride + p as usize * stride])
+                })
+                .sum()
+        })
+        .collect()
 }
 
 /// The discrepancy between an observed and a predicted map on the same grid.

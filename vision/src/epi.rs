@@ -47,8 +47,7 @@ struct Bins {
 }
 
 /// s_max of a camera's aperture: max(μx·max|â|, μy·max|b̂|).
-fn slope_range(cam: &crate::camera::CameraModel, ap: &Aperture) -> f64 {
-    let (ahat, bhat) = cam.tables();
+fn slope_range(cam: &crate::camera::CameraModel, ap: &Aperture, ahat: &[f64], bhat: &[f64]) -> f64 {
     let a = (ap.cols.0..=ap.cols.1).map(|u| ahat[u as usize].abs()).fold(0.0, f64::max);
     let b = (ap.rows.0..=ap.rows.1).map(|v| bhat[v as usize].abs()).fold(0.0, f64::max);
     (cam.mu[0] * a).max(cam.mu[1] * b)
@@ -85,16 +84,26 @@ fn accumulate(
     let per = if two_d { bins * bins } else { bins };
     let mut out = Bins { bins, sums: vec![[0; 4]; slots * per] };
     let to_map = grid.anchor.inverse();
+    // Per camera, once: the aperture, the undistortion tables and the slope range.
+    let mut per_camera = std::collections::BTreeMap::new();
+    for (id, cam) in &stream.cameras {
+        if let Some(ap) = Aperture::new(cam, settings) {
+            let (ahat, bhat) = cam.tables();
+            let s_max = slope_range(cam, &ap, &ahat, &bhat);
+            per_camera.insert(id.clone(), (ap, ahat, bhat, s_max));
+        }
+    }
     for &k in &select_frames(stream.len(), settings.stride, settings.cap) {
         let f = &stream.frames[k];
-        let Some(cam) = stream.cameras.get(&f.camera) else { continue };
-        let Some(ap) = Aperture::new(cam, settings) else { continue };
-        let s_max = slope_range(cam, &ap);
+        let (Some(cam), Some((ap, ahat, bhat, s_max))) = (stream.cameras.get(&f.camera), per_camera.get(&f.camera))
+        else {
+            continue;
+        };
+        let (ap, s_max) = (*ap, *s_max);
         let g = RayGeometry::new(cam, &(to_map * f.pose));
         if g.origin.z <= h || g.tilt() > settings.max_tilt {
             continue;
         }
-        let (ahat, bhat) = cam.tables();
         for v in ap.rows.0..=ap.rows.1 {
             for (a, b) in ap.runs(v, stream.masks.get(&f.camera)) {
                 for u in a..b {

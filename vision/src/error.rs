@@ -66,6 +66,13 @@ pub enum VisionError {
 
 pub type Result<T> = std::result::Result<T, VisionError>;
 
+impl VisionError {
+    /// A file problem, naming the file.
+    pub fn io(path: &std::path::Path, reason: impl std::fmt::Display) -> VisionError {
+        VisionError::Io { path: path.display().to_string(), reason: reason.to_string() }
+    }
+}
+
 /// `InvalidArgument` unless `v` is finite.
 pub(crate) fn finite(what: &str, v: f64) -> Result<f64> {
     if v.is_finite() {

@@ -82,9 +82,7 @@ where
     [P::Subpixel]: image::EncodableLayout,
     C: std::ops::Deref<Target = [P::Subpixel]>,
 {
-    image
-        .save_with_format(path, image::ImageFormat::Png)
-        .map_err(|e| VisionError::Io { path: path.display().to_string(), reason: e.to_string() })
+    image.save_with_format(path, image::ImageFormat::Png).map_err(|e| VisionError::io(path, e))
 }
 
 #[cfg(test)]

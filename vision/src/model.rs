@@ -3,7 +3,7 @@
 //! scene's discrepancy density, scoring by the log-likelihood ratio of model against prediction,
 //! parabolic refinement, classification, composition of predicted objects, and greedy inference.
 
-use crate::discrepancy::{DiscrepancySettings, Regularisation};
+use crate::discrepancy::{ln_normal, DiscrepancySettings};
 use crate::error::{Result, VisionError};
 use crate::grid::{CellStats, GridSpec, StatsMap};
 use rayon::prelude::*;
@@ -67,6 +67,20 @@ impl Located {
     pub const NONE: Located = Located { x: 0.0, y: 0.0, theta: 0.0, score: f64::NEG_INFINITY };
 }
 
+/// The observed and predicted maps (and a density, when given) hold one value per cell of the
+/// observed grid.
+fn scene_consistent(observed: &StatsMap, predicted: &StatsMap, density: Option<&[f64]>) -> bool {
+    let n = observed.grid.cells();
+    observed.cells.len() == n && predicted.cells.len() == n && density.is_none_or(|d| d.len() == n)
+}
+
+impl ObjectModel {
+    /// Its crop, support weights and grid agree in size.
+    fn consistent(&self) -> bool {
+        self.density.len() == self.map.cells.len() && self.map.cells.len() == self.map.grid.cells()
+    }
+}
+
 /// Captures the support {D > τ_s, predicted n > 0}, padded by 5 cm, clipped, made odd (§11.1).
 pub fn capture(
     name: &str,
@@ -76,7 +90,7 @@ pub fn capture(
     settings: &ModelSettings,
 ) -> Result<ObjectModel> {
     let g = &observed.grid;
-    if density.len() != g.cells() || predicted.cells.len() != g.cells() || observed.cells.len() != g.cells() {
+    if !scene_consistent(observed, predicted, Some(density)) {
         return Err(VisionError::InvalidArgument("the maps of a capture must share one grid".into()));
     }
     let (nx, ny) = (g.nx as i64, g.ny as i64);
@@ -179,10 +193,6 @@ fn to_model(px: f64, py: f64, x: f64, y: f64, theta: f64) -> (f64, f64) {
     (c * dx + s * dy, -s * dx + c * dy)
 }
 
-fn ln_normal(x: f64, mu: f64, s2: f64) -> f64 {
-    -(x - mu) * (x - mu) / (2.0 * s2) - 0.5 * (TAU * s2).ln()
-}
-
 /// The half-size (cells) of the square that holds the model rotated any way.
 fn reach(m: &ObjectModel) -> i64 {
     let g = &m.map.grid;
@@ -200,17 +210,12 @@ pub fn score(
     change: &DiscrepancySettings,
 ) -> f64 {
     let g = &observed.grid;
-    let consistent = observed.cells.len() == g.cells()
-        && predicted.cells.len() == g.cells()
-        && m.density.len() == m.map.cells.len()
-        && m.map.cells.len() == m.map.grid.cells();
-    if !consistent || ![x, y, theta].iter().all(|v| v.is_finite()) {
+    if !scene_consistent(observed, predicted, None) || !m.consistent() || ![x, y, theta].iter().all(|v| v.is_finite()) {
         return f64::NEG_INFINITY;
     }
     let (xc, yc) = g.centre_cell();
     let r = reach(m);
     let (ci, cj) = ((x / g.cell + xc).round() as i64, (y / g.cell + yc).round() as i64);
-    let rs = [change.std_dev[0], change.std_dev[1], change.std_dev[1]];
     let (mut total, mut support, mut covered) = (0.0, 0u64, 0u64);
     for j in (cj - r).max(0)..=(cj + r).min(g.ny as i64 - 1) {
         for i in (ci - r).max(0)..=(ci + r).min(g.nx as i64 - 1) {
@@ -227,12 +232,7 @@ pub fn score(
                 continue;
             }
             covered += 1;
-            for (ch, r) in rs.iter().enumerate() {
-                let s2 = match change.regularisation {
-                    Regularisation::Replace => r * r,
-                    Regularisation::Additive => p.var[ch] + r * r,
-                    Regularisation::Own => p.var[ch],
-                };
+            for (ch, s2) in change.predicted_variance(p).into_iter().enumerate() {
                 total += ln_normal(o.mean[ch], model.mean[ch], model.var[ch].max(settings.sigma2_min))
                     - ln_normal(o.mean[ch], p.mean[ch], s2);
             }
@@ -375,10 +375,10 @@ pub fn localize(
     change: &DiscrepancySettings,
 ) -> Result<Located> {
     let g = &observed.grid;
-    if density.len() != g.cells() || predicted.cells.len() != g.cells() || observed.cells.len() != g.cells() {
+    if !scene_consistent(observed, predicted, Some(density)) {
         return Err(VisionError::InvalidArgument("the scene's maps must share one grid".into()));
     }
-    if m.density.len() != m.map.cells.len() || m.map.cells.len() != m.map.grid.cells() {
+    if !m.consistent() {
         return Err(VisionError::InvalidArgument(format!("model `{}` is inconsistent", m.name)));
     }
     if (m.map.grid.cell - g.cell).abs() > 1e-9 {

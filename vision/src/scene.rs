@@ -3,7 +3,7 @@
 //! with lighting, sub-pixel sampling, gain, noise and the gripper occluder; scans along the
 //! spiral, line and point paths with noisy recorded poses; and per-cell ground truth.
 
-use crate::camera::{CameraModel, Iso3};
+use crate::camera::{CameraModel, Iso3, RayGeometry};
 use crate::error::{Result, VisionError};
 use crate::grid::GridSpec;
 use crate::stream::{interpolate_pose, Frame, Mask, Stream};
@@ -411,8 +411,9 @@ impl SceneSpec {
         let s = quality.samples();
         let (w, h) = (cam.width as usize, cam.height as usize);
         let gain = 0.98 + 0.04 * unit(&[self.seed, tag::GAIN, frame]);
-        let origin = Point3::from(t_mc.translation.vector);
-        let rot = t_mc.rotation;
+        // The reconstruction's own pixel → ray map (§3.2), built once per frame.
+        let rays = RayGeometry::new(cam, t_mc);
+        let origin = rays.origin;
         let mut rgb = vec![0u8; w * h * 3];
         rgb.par_chunks_mut(w * 3).enumerate().for_each(|(v, row)| {
             for u in 0..w {
@@ -429,7 +430,10 @@ impl SceneSpec {
                     for sx in 0..s {
                         let uu = u as f64 + (f64::from(sx) + 0.5) / f64::from(s) - 0.5;
                         let vv = v as f64 + (f64::from(sy) + 0.5) / f64::from(s) - 0.5;
-                        let d = rot * cam.direction(uu, vv);
+                        let d = rays.direction(
+                            cam.undistort(0, uu - cam.principal[0]),
+                            cam.undistort(1, vv - cam.principal[1]),
+                        );
                         let r = self.radiance(&origin, &d);
                         for c in 0..3 {
                             sum[c] += r[c];
@@ -794,7 +798,7 @@ impl GroundTruth {
     /// Writes `truth/truth.json` (grid, objects, layer names) and `truth/layers.bin`
     /// (little-endian f32 arrays in the listed order, cell order) under `dir`.
     pub fn save(&self, dir: &std::path::Path) -> Result<()> {
-        let io = |e: std::io::Error| VisionError::Io { path: dir.display().to_string(), reason: e.to_string() };
+        let io = |e: std::io::Error| VisionError::io(dir, e);
         let t = dir.join("truth");
         std::fs::create_dir_all(&t).map_err(io)?;
         let a = self.grid.anchor.translation.vector;

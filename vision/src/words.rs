@@ -152,11 +152,27 @@ impl VisionState {
         ModelSettings { min_count: self.depth.min_count, sigma2_min: self.depth.sigma2_min, ..self.model_settings }
     }
 
+    /// The anchor's yaw: map-frame angles plus it are base-frame angles.
+    fn map_yaw(&self) -> f64 {
+        self.grid.anchor.rotation.euler_angles().2
+    }
+
     /// A map-frame pose (x, y, θ) in the base frame.
     fn to_base(&self, l: &Located) -> (f64, f64, f64) {
         let p = self.grid.anchor * nalgebra::Point3::new(l.x, l.y, 0.0);
-        let yaw = self.grid.anchor.rotation.euler_angles().2;
-        (p.x, p.y, wrap(l.theta + yaw))
+        (p.x, p.y, wrap(l.theta + self.map_yaw()))
+    }
+
+    /// A base-frame point on the table in map-frame (x, y).
+    fn to_map(&self, x: f64, y: f64) -> (f64, f64) {
+        let p = self.grid.anchor.inverse() * nalgebra::Point3::new(x, y, self.table_z);
+        (p.x, p.y)
+    }
+
+    /// The grid cell under a base-frame point, if any.
+    fn cell_at(&self, x: f64, y: f64) -> Option<(u32, u32)> {
+        let (mx, my) = self.to_map(x, y);
+        self.grid.cell_of(mx, my)
     }
 
     /// Moves whatever the recording feed has produced into the stream.
@@ -280,6 +296,14 @@ fn fail(ctx: &Ctx, e: VisionError) -> RuntimeError {
     ctx.error(e)
 }
 
+/// The top value as a String, without popping it (the type error otherwise).
+fn str_arg(ctx: &Ctx) -> Result<String, RuntimeError> {
+    ctx.check(1, "a string", |a| match &a[0] {
+        Value::Str(x) => Some(x.to_string()),
+        _ => None,
+    })
+}
+
 /// A finite number argument; `InvalidArgument` otherwise.
 fn finite(ctx: &Ctx, what: &str, v: f64) -> Result<f64, RuntimeError> {
     if v.is_finite() {
@@ -310,10 +334,7 @@ fn warn(ctx: &mut Ctx, warnings: &[String]) {
 }
 
 fn set_camera(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
-    let id = ctx.check(1, "a string", |a| match &a[0] {
-        Value::Str(s) => Some(s.to_string()),
-        _ => None,
-    })?;
+    let id = str_arg(ctx)?;
     let feed = s.feeds.get(&id).map(|f| f.model());
     let cam = feed.clone().or_else(|| s.stream.cameras.get(&id).cloned()).or_else(|| CameraModel::preset(&id));
     let Some(cam) = cam else {
@@ -454,10 +475,7 @@ fn depth_marginal(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError
 }
 
 fn set_depth_rule(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
-    let rule = ctx.check(1, "a string", |a| match &a[0] {
-        Value::Str(x) => Some(x.to_string()),
-        _ => None,
-    })?;
+    let rule = str_arg(ctx)?;
     let rule = match rule.as_str() {
         "variance" => DepthRule::VarianceSum,
         "logvariance" => DepthRule::LogVariance,
@@ -492,8 +510,7 @@ fn height_at(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
     finite(ctx, "x", x)?;
     finite(ctx, "y", y)?;
     ctx.drop_args(2);
-    let p = s.grid.anchor.inverse() * nalgebra::Point3::new(x, y, s.table_z);
-    let h = match (s.grid.cell_of(p.x, p.y), s.height()) {
+    let h = match (s.cell_at(x, y), s.height()) {
         // The layer is f32: report the decimal it stands for (0.02, not 0.019999999552965164).
         (Some((i, j)), Some(layer)) => layer[s.grid.index(i, j)].to_string().parse().unwrap_or(f64::NAN),
         _ => f64::NAN,
@@ -504,10 +521,7 @@ fn height_at(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
 
 /// The file argument of the image words, as a path under `data_dir`.
 fn file_arg(ctx: &mut Ctx, s: &VisionState) -> Result<PathBuf, RuntimeError> {
-    let p = ctx.check(1, "a string", |a| match &a[0] {
-        Value::Str(x) => Some(x.to_string()),
-        _ => None,
-    })?;
+    let p = str_arg(ctx)?;
     Ok(s.path(&p))
 }
 
@@ -612,14 +626,16 @@ fn focused_model(ctx: &Ctx, s: &VisionState) -> Result<usize, RuntimeError> {
 
 /// Index i of the placed objects, without popping it.
 fn placed_index(ctx: &mut Ctx, s: &VisionState) -> Result<usize, RuntimeError> {
+    index_arg(ctx, s.placed.len(), |i, n| format!("object {i} is not among the {n} placed"))
+}
+
+/// An Int index into `len` items, without popping it; `message(i, len)` when out of range.
+fn index_arg(ctx: &mut Ctx, len: usize, message: impl Fn(i64, usize) -> String) -> Result<usize, RuntimeError> {
     let i = ctx.check(1, "an integer", |a| a[0].as_int())?;
-    if i < 0 || i as usize >= s.placed.len() {
-        return Err(fail(
-            ctx,
-            VisionError::InvalidArgument(format!("object {i} is not among the {} placed", s.placed.len())),
-        ));
+    match usize::try_from(i) {
+        Ok(k) if k < len => Ok(k),
+        _ => Err(fail(ctx, VisionError::InvalidArgument(message(i, len)))),
     }
-    Ok(i as usize)
 }
 
 fn last_discrepancy<'a>(ctx: &Ctx, s: &'a VisionState) -> Result<&'a Discrepancy, RuntimeError> {
@@ -640,8 +656,7 @@ fn discrepancy_at(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError
     finite(ctx, "x", x)?;
     finite(ctx, "y", y)?;
     let d = last_discrepancy(ctx, s)?;
-    let p = s.grid.anchor.inverse() * nalgebra::Point3::new(x, y, s.table_z);
-    let v = s.grid.cell_of(p.x, p.y).map_or(0.0, |(i, j)| d.magnitude[s.grid.index(i, j)]);
+    let v = s.cell_at(x, y).map_or(0.0, |(i, j)| d.magnitude[s.grid.index(i, j)]);
     ctx.drop_args(2);
     ctx.push_double(v);
     Ok(())
@@ -674,14 +689,7 @@ fn pose_value(t: &crate::camera::Iso3) -> Value {
 
 /// The frame at index `i` (an Int in range), without popping it.
 fn frame_index(ctx: &mut Ctx, s: &VisionState) -> Result<usize, RuntimeError> {
-    let i = ctx.check(1, "an integer", |a| a[0].as_int())?;
-    if i < 0 || i as usize >= s.stream.len() {
-        return Err(fail(
-            ctx,
-            VisionError::InvalidArgument(format!("frame {i} is not in the stream of {} frames", s.stream.len())),
-        ));
-    }
-    Ok(i as usize)
+    index_arg(ctx, s.stream.len(), |i, n| format!("frame {i} is not in the stream of {n} frames"))
 }
 
 /// A grid of `cell` and nx × ny cells (forced odd) at `anchor`.
@@ -815,19 +823,21 @@ fn model_named<'a>(ctx: &Ctx, s: &'a VisionState, name: &str) -> Result<&'a Obje
         .ok_or_else(|| fail(ctx, VisionError::UnknownModel { name: name.to_string() }))
 }
 
-fn localize_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
-    let name = ctx.check(1, "a string", |a| match &a[0] {
-        Value::Str(x) => Some(x.to_string()),
-        _ => None,
-    })?;
-    let m = model_named(ctx, s, &name)?.clone();
-    let (observed, predicted, density) = scene_maps(ctx, s)?;
-    let l = localize(&m, &observed, &predicted, &density, &s.model_settings(), &s.change).map_err(|e| fail(ctx, e))?;
-    ctx.drop_args(1);
-    let (x, y, t) = if l.score == f64::NEG_INFINITY { (0.0, 0.0, 0.0) } else { s.to_base(&l) };
+/// Pushes a found pose in the base frame and its score ((0, 0, 0, −∞) when nothing was found).
+fn push_located(ctx: &mut Ctx, s: &VisionState, l: &Located) {
+    let (x, y, t) = if l.score == f64::NEG_INFINITY { (0.0, 0.0, 0.0) } else { s.to_base(l) };
     for v in [x, y, t, l.score] {
         ctx.push_double(v);
     }
+}
+
+fn localize_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let name = str_arg(ctx)?;
+    let m = model_named(ctx, s, &name)?;
+    let (observed, predicted, density) = scene_maps(ctx, s)?;
+    let l = localize(m, &observed, &predicted, &density, &s.model_settings(), &s.change).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(1);
+    push_located(ctx, s, &l);
     Ok(())
 }
 
@@ -835,23 +845,10 @@ fn classify_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError>
     if s.models.is_empty() {
         return Err(fail(ctx, VisionError::UnknownModel { name: "(no model is loaded)".into() }));
     }
-    let (observed, predicted, density) = scene_maps(ctx, s)?;
-    let settings = s.model_settings();
-    let mut best: Option<(String, Located)> = None;
-    let mut models = s.models.clone();
-    models.sort_by(|a, b| a.name.cmp(&b.name));
-    for m in &models {
-        let l = localize(m, &observed, &predicted, &density, &settings, &s.change).map_err(|e| fail(ctx, e))?;
-        if best.as_ref().is_none_or(|(_, b)| l.score > b.score) {
-            best = Some((m.name.clone(), l));
-        }
-    }
-    let Some((name, l)) = best else { return Ok(()) };
-    let (x, y, t) = if l.score == f64::NEG_INFINITY { (0.0, 0.0, 0.0) } else { s.to_base(&l) };
-    ctx.push(Value::str(name));
-    for v in [x, y, t, l.score] {
-        ctx.push_double(v);
-    }
+    let all: Vec<usize> = (0..s.models.len()).collect();
+    let Some((k, l)) = best_of(ctx, s, &all)? else { return Ok(()) };
+    ctx.push(Value::str(s.models[k].name.clone()));
+    push_located(ctx, s, &l);
     Ok(())
 }
 
@@ -860,13 +857,10 @@ fn score_at_pose(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError>
     for (what, v) in [("x", x), ("y", y), ("theta", theta)] {
         finite(ctx, what, v)?;
     }
-    let class = s.focused_class.clone().ok_or_else(|| fail(ctx, VisionError::NoFocusedClass))?;
-    let m = model_named(ctx, s, &class)?.clone();
+    let m = &s.models[focused_model(ctx, s)?];
     let (observed, predicted, _) = scene_maps(ctx, s)?;
-    // Base frame → map frame.
-    let p = s.grid.anchor.inverse() * nalgebra::Point3::new(x, y, s.table_z);
-    let yaw = s.grid.anchor.rotation.euler_angles().2;
-    let v = model_score(&m, &observed, &predicted, [p.x, p.y, theta - yaw], &s.model_settings(), &s.change);
+    let (mx, my) = s.to_map(x, y);
+    let v = model_score(m, &observed, &predicted, [mx, my, theta - s.map_yaw()], &s.model_settings(), &s.change);
     ctx.drop_args(3);
     ctx.push_double(v);
     Ok(())
@@ -874,10 +868,7 @@ fn score_at_pose(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError>
 
 /// A plain name argument (no path separators), without popping it.
 fn plain_name(ctx: &mut Ctx, what: &str) -> Result<String, RuntimeError> {
-    let name = ctx.check(1, "a string", |a| match &a[0] {
-        Value::Str(x) => Some(x.to_string()),
-        _ => None,
-    })?;
+    let name = str_arg(ctx)?;
     if name.is_empty() || name.contains(['/', '\\']) || name == ".." || name == "." {
         return Err(fail(ctx, VisionError::InvalidArgument(format!("{what} is a plain name, not {name:?}"))));
     }
@@ -893,15 +884,8 @@ fn save_model(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
         capture_pose: m.capture_pose,
         density: m.density.clone(),
     };
-    let bytes = MapFile::model_bytes(&m.map, &extras).map_err(|e| fail(ctx, e))?;
     let path = s.path(&format!("objects/{name}/model.lfmodel"));
-    let write = || -> std::io::Result<()> {
-        if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir)?;
-        }
-        std::fs::write(&path, &bytes)
-    };
-    write().map_err(|e| fail(ctx, VisionError::Io { path: path.display().to_string(), reason: e.to_string() }))?;
+    MapFile::save_model(&m.map, &extras, &path).map_err(|e| fail(ctx, e))?;
     ctx.drop_args(1);
     Ok(())
 }
@@ -1051,12 +1035,8 @@ fn slab_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
     for (what, v) in [("x0", x0), ("y0", y0), ("x1", x1), ("y1", y1), ("h", h)] {
         finite(ctx, what, v)?;
     }
-    let to_map = s.grid.anchor.inverse();
-    let cell = |x: f64, y: f64| {
-        let p = to_map * nalgebra::Point3::new(x, y, s.table_z);
-        s.grid.cell_of(p.x, p.y)
-    };
-    let (Some((i0, j0)), Some((i1, j1)), Ok(bins)) = (cell(x0, y0), cell(x1, y1), usize::try_from(bins)) else {
+    let (Some((i0, j0)), Some((i1, j1)), Ok(bins)) = (s.cell_at(x0, y0), s.cell_at(x1, y1), usize::try_from(bins))
+    else {
         return Err(fail(ctx, VisionError::InvalidArgument("the rectangle must lie on the grid".into())));
     };
     let cells = (i0.min(i1), i0.max(i1), j0.min(j1), j0.max(j1));
@@ -1069,13 +1049,7 @@ fn slab_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
 
 /// `maps/<name>.lfmap` under the data folder, for a plain name.
 fn map_path(ctx: &mut Ctx, s: &VisionState) -> Result<PathBuf, RuntimeError> {
-    let name = ctx.check(1, "a string", |a| match &a[0] {
-        Value::Str(x) => Some(x.to_string()),
-        _ => None,
-    })?;
-    if name.is_empty() || name.contains(['/', '\\']) || name == ".." {
-        return Err(fail(ctx, VisionError::InvalidArgument(format!("a map name is a plain name, not {name:?}"))));
-    }
+    let name = plain_name(ctx, "a map name")?;
     Ok(s.path(&format!("maps/{name}.lfmap")))
 }
 
@@ -1322,8 +1296,7 @@ const WORDS: &[VisionWord] = &[
         Ok(())
     }),
     w("scenePushAverageCrCbSigmaSquared", "( -- v )", "the calibration objective: mean var_Cb + var_Cr over cells with at least 40 rays (inf if none)", |c, s| {
-        let (sum, n) = s.stats().iter().filter(|x| x.n >= 40).fold((0.0, 0u64), |(a, n), x| (a + x.var[1] + x.var[2], n + 1));
-        c.push_double(if n == 0 { f64::INFINITY } else { sum / n as f64 });
+        c.push_double(chroma_sharpness(&s.stats()));
         Ok(())
     }),
     w("lf.setDepthRule", "( \"variance\"|\"logvariance\" -- )", "what the ML plane minimises", set_depth_rule),
@@ -1354,11 +1327,9 @@ const WORDS: &[VisionWord] = &[
         Ok(())
     }),
     w("sceneRecallDepthStackIndex", "( i -- )", "observed := plane i of the depth stack", |c, s| {
-        let i = c.check(1, "an integer", |a| a[0].as_int())?;
-        let m = usize::try_from(i).ok().and_then(|i| s.depth_stack.get(i)).cloned();
-        let m = m.ok_or_else(|| fail(c, VisionError::InvalidArgument(format!("plane {i} is not on the stack of {}", s.depth_stack.len()))))?;
+        let k = index_arg(c, s.depth_stack.len(), |i, n| format!("plane {i} is not on the stack of {n}"))?;
         c.drop_args(1);
-        s.observed = Observed::Sums(m);
+        s.observed = Observed::Sums(s.depth_stack[k].clone());
         Ok(())
     }),
     w("sceneInitRegisterMax", "( -- )", "reset the depth register", |_, s| {
@@ -1392,19 +1363,13 @@ const WORDS: &[VisionWord] = &[
         Ok(())
     }),
     w("lf.setFocusedClass", "( \"label\" -- )", "the class the Ein class words use", |c, s| {
-        let l = c.check(1, "a string", |a| match &a[0] {
-            Value::Str(x) => Some(x.to_string()),
-            _ => None,
-        })?;
+        let l = str_arg(c)?;
         c.drop_args(1);
         s.focused_class = Some(l);
         Ok(())
     }),
     w("lf.captureModel", "( \"name\" -- )", "capture the discrepant crop (D > τ_s) as the model `name` (label#k for a further configuration)", |c, s| {
-        let name = c.check(1, "a string", |a| match &a[0] {
-            Value::Str(x) => Some(x.to_string()),
-            _ => None,
-        })?;
+        let name = str_arg(c)?;
         let tau = s.model_settings.support_threshold;
         capture_named(c, s, name, tau)?;
         c.drop_args(1);
@@ -1463,11 +1428,10 @@ const WORDS: &[VisionWord] = &[
         }
         let k = focused_model(c, s)?;
         c.drop_args(3);
-        let p = s.grid.anchor.inverse() * nalgebra::Point3::new(x, y, s.table_z);
-        let yaw = s.grid.anchor.rotation.euler_angles().2;
+        let ((mx, my), t) = (s.to_map(x, y), wrap(theta - s.map_yaw()));
         let (observed, predicted) = (s.observed_stats(), s.predicted.clone());
-        let score = predicted.map_or(f64::NAN, |pr| model_score(&s.models[k], &observed, &pr, [p.x, p.y, theta - yaw], &s.model_settings(), &s.change));
-        s.placed.push(PlacedModel { model: k, pose: Located { x: p.x, y: p.y, theta: wrap(theta - yaw), score } });
+        let score = predicted.map_or(f64::NAN, |pr| model_score(&s.models[k], &observed, &pr, [mx, my, t], &s.model_settings(), &s.change));
+        s.placed.push(PlacedModel { model: k, pose: Located { x: mx, y: my, theta: t, score } });
         Ok(())
     }),
     w("sceneClearPredictedObjects", "( -- )", "remove every placed object", |_, s| {

@@ -12,9 +12,12 @@ pub struct Fence {
 }
 
 impl Fence {
-    /// True when `p` lies inside every bounded axis.
+    /// True when `p` lies inside every bounded axis (NaN does not): `check` without building
+    /// its error, for the simulator's every tick.
     pub fn contains(&self, p: [f64; 3]) -> bool {
-        self.check("", p).is_ok()
+        [(self.x, p[0]), (self.y, p[1]), (self.z, p[2])]
+            .iter()
+            .all(|(axis, v)| axis.is_none_or(|(lo, hi)| *v >= lo && *v <= hi))
     }
 
     /// Ok when every bounded axis holds `lo <= p <= hi`; otherwise the first crossed side,

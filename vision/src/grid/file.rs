@@ -51,7 +51,15 @@ pub enum MapFile {
 }
 
 fn bad(path: &Path, reason: impl std::fmt::Display) -> VisionError {
-    VisionError::Io { path: path.display().to_string(), reason: format!("not a map file: {reason}") }
+    VisionError::io(path, format!("not a map file: {reason}"))
+}
+
+/// Writes `bytes` to `path`, creating its folder.
+fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| VisionError::io(dir, e))?;
+    }
+    std::fs::write(path, bytes).map_err(|e| VisionError::io(path, e))
 }
 
 fn header_for(grid: &GridSpec, kind: &str, height: bool) -> Header {
@@ -139,18 +147,17 @@ impl MapFile {
     }
 
     pub fn save(&self, path: &Path) -> Result<()> {
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir)
-                .map_err(|e| VisionError::Io { path: dir.display().to_string(), reason: e.to_string() })?;
-        }
-        std::fs::write(path, self.to_bytes()?)
-            .map_err(|e| VisionError::Io { path: path.display().to_string(), reason: e.to_string() })
+        write_file(path, &self.to_bytes()?)
+    }
+
+    /// Writes an object model file.
+    pub fn save_model(map: &StatsMap, extras: &ModelExtras, path: &Path) -> Result<()> {
+        write_file(path, &MapFile::model_bytes(map, extras)?)
     }
 
     /// Reads a map file; statistics get σ²_min as their variance floor.
     pub fn load(path: &Path, sigma2_min: f64) -> Result<MapFile> {
-        let bytes = std::fs::read(path)
-            .map_err(|e| VisionError::Io { path: path.display().to_string(), reason: e.to_string() })?;
+        let bytes = std::fs::read(path).map_err(|e| VisionError::io(path, e))?;
         MapFile::from_bytes(&bytes, sigma2_min).map_err(|reason| bad(path, reason))
     }
 
@@ -160,8 +167,7 @@ impl MapFile {
 
     /// Reads an object model file: the stats map and its extras.
     pub fn load_model(path: &Path, sigma2_min: f64) -> Result<(StatsMap, ModelExtras)> {
-        let bytes = std::fs::read(path)
-            .map_err(|e| VisionError::Io { path: path.display().to_string(), reason: e.to_string() })?;
+        let bytes = std::fs::read(path).map_err(|e| VisionError::io(path, e))?;
         match MapFile::parse(&bytes, sigma2_min).map_err(|r| bad(path, r))? {
             (MapFile::Stats(m), Some(x)) => Ok((m, x)),
             _ => Err(bad(path, "a map, not an object model (no label, capture pose or density)")),

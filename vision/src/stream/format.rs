@@ -4,7 +4,7 @@
 
 use super::{CameraId, Frame, FrameSource, Mask, Stream};
 use crate::camera::{CameraModel, Iso3};
-use crate::color::rgb_to_ycc;
+use crate::color::rgb_to_ycc_pixels;
 use crate::error::{Result, VisionError};
 use nalgebra::{Quaternion, Translation3, UnitQuaternion};
 use rayon::prelude::*;
@@ -156,10 +156,6 @@ struct IndexOut {
     frames: Vec<FrameOut>,
 }
 
-fn io(path: &Path, e: impl std::fmt::Display) -> VisionError {
-    VisionError::Io { path: path.display().to_string(), reason: e.to_string() }
-}
-
 /// A mask as an 8-bit grey image (255 usable).
 fn mask_grey(m: &Mask, height: u32) -> Vec<u8> {
     let mut grey = vec![0u8; m.width as usize * height as usize];
@@ -175,13 +171,13 @@ fn mask_grey(m: &Mask, height: u32) -> Vec<u8> {
 
 fn write_png(path: &Path, width: u32, height: u32, bytes: &[u8], color: image::ExtendedColorType) -> Result<()> {
     use image::ImageEncoder;
-    let file = std::fs::File::create(path).map_err(|e| io(path, e))?;
+    let file = std::fs::File::create(path).map_err(|e| VisionError::io(path, e))?;
     let enc = image::codecs::png::PngEncoder::new_with_quality(
         std::io::BufWriter::new(file),
         image::codecs::png::CompressionType::Fast,
         image::codecs::png::FilterType::Adaptive,
     );
-    enc.write_image(bytes, width, height, color).map_err(|e| io(path, e))
+    enc.write_image(bytes, width, height, color).map_err(|e| VisionError::io(path, e))
 }
 
 impl Stream {
@@ -189,15 +185,15 @@ impl Stream {
     /// per frame from its original pixels (a loaded frame's file copied byte for byte), and the
     /// masks. Afterwards every frame's source is its saved file.
     pub fn save(&mut self, dir: &Path) -> Result<()> {
-        if dir.exists() && std::fs::read_dir(dir).map_err(|e| io(dir, e))?.next().is_some() {
+        if dir.exists() && std::fs::read_dir(dir).map_err(|e| VisionError::io(dir, e))?.next().is_some() {
             return Err(VisionError::DirectoryNotEmpty { path: dir.display().to_string() });
         }
-        std::fs::create_dir_all(dir.join("images")).map_err(|e| io(dir, e))?;
+        std::fs::create_dir_all(dir.join("images")).map_err(|e| VisionError::io(dir, e))?;
         let mut cameras = BTreeMap::new();
         for (id, c) in &self.cameras {
             let mask = match self.masks.get(id) {
                 Some(m) => {
-                    std::fs::create_dir_all(dir.join("masks")).map_err(|e| io(dir, e))?;
+                    std::fs::create_dir_all(dir.join("masks")).map_err(|e| VisionError::io(dir, e))?;
                     let rel = format!("masks/{id}.png");
                     write_png(
                         &dir.join(&rel),
@@ -229,7 +225,7 @@ impl Stream {
         self.frames.par_iter().zip(&names).try_for_each(|(f, rel)| -> Result<()> {
             let path = dir.join(rel);
             match &f.source {
-                FrameSource::File(src) => std::fs::copy(src, &path).map(|_| ()).map_err(|e| io(src, e)),
+                FrameSource::File(src) => std::fs::copy(src, &path).map(|_| ()).map_err(|e| VisionError::io(src, e)),
                 FrameSource::Rgb(rgb) => {
                     let c = cams
                         .get(&f.camera)
@@ -251,8 +247,8 @@ impl Stream {
             })
             .collect();
         let index = IndexOut { format: FORMAT, version: 1, name: self.name.clone(), cameras, frames };
-        let text = serde_json::to_string_pretty(&index).map_err(|e| io(dir, e))?;
-        std::fs::write(dir.join("stream.json"), text + "\n").map_err(|e| io(dir, e))?;
+        let text = serde_json::to_string_pretty(&index).map_err(|e| VisionError::io(dir, e))?;
+        std::fs::write(dir.join("stream.json"), text + "\n").map_err(|e| VisionError::io(dir, e))?;
         for (f, rel) in self.frames.iter_mut().zip(&names) {
             f.source = FrameSource::File(dir.join(rel));
         }
@@ -523,7 +519,7 @@ fn frame_from(
     }
     // Grey gives (Y, 128, 128), RGBA ignores alpha and 16-bit uses the high byte: all through RGB8.
     let rgb = decoded.to_rgb8();
-    let ycc: Vec<u8> = rgb.as_raw().chunks_exact(3).flat_map(|p| rgb_to_ycc([p[0], p[1], p[2]])).collect();
+    let ycc = rgb_to_ycc_pixels(rgb.as_raw());
     // Unknown keys are notes, not reasons to skip the frame.
     Ok((
         Frame { camera, t, pose, ee_pose, ycc: Arc::from(ycc), window: None, source: FrameSource::File(path) },

@@ -9,7 +9,7 @@ pub use format::{LoadOptions, Loaded, Problem};
 pub use recorder::{CameraFeed, FeedBatch, FeedImage, RecordStats, Recorder};
 
 use crate::camera::{CameraModel, Iso3};
-use crate::color::rgb_to_ycc;
+use crate::color::rgb_to_ycc_pixels;
 use crate::error::{Result, VisionError};
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -67,7 +67,7 @@ impl Frame {
 
     /// A frame from 8-bit RGB pixels (converted once, §4; the RGB is kept for saving).
     pub fn from_rgb(camera: &str, t: f64, pose: Iso3, ee_pose: Option<Iso3>, rgb: &[u8]) -> Frame {
-        let ycc: Vec<u8> = rgb.chunks_exact(3).flat_map(|p| rgb_to_ycc([p[0], p[1], p[2]])).collect();
+        let ycc = rgb_to_ycc_pixels(rgb);
         Frame {
             camera: camera.into(),
             t,

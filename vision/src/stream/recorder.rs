@@ -105,6 +105,8 @@ impl Recorder {
                 self.poses.pop_front();
             }
         }
+        // One slice for every image's interpolation below.
+        self.poses.make_contiguous();
         let mut images = std::mem::take(&mut self.pending);
         images.extend(batch.images);
         for image in images {
@@ -142,8 +144,7 @@ impl Recorder {
                     }
                     _ => {}
                 }
-                let samples: Vec<(f64, Iso3)> = self.poses.iter().copied().collect();
-                match interpolate_pose(&samples, image.t, self.max_pose_gap) {
+                match interpolate_pose(self.poses.as_slices().0, image.t, self.max_pose_gap) {
                     Some(p) => p,
                     None => {
                         self.stats.no_pose += 1;
