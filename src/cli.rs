@@ -39,6 +39,8 @@ pub enum Command {
     Disasm(Options),
     Test(Vec<String>),
     Config(Vec<String>),
+    /// `back vision-eval …`: the light-field acceptance evaluation (vision.md §22).
+    VisionEval(Vec<String>),
     /// A subcommand named by the spec that a later issue builds.
     Reserved(String),
     Help,
@@ -59,6 +61,10 @@ usage:
                                --filter TEXT (only tests whose name contains TEXT);
                                --robot NAME / --config FILE [--scene S] [--focus M]: each file
                                on a fresh simulated robot (lockstep), on the focused machine
+
+  back vision-eval [--tier ci|full] [--only T4,T7] [--seed N] [--json FILE] [--strict-perf]
+                               the light-field acceptance targets T0–T10, one row each
+                               (exit 1 when a gating target fails)
 
 robots (robots.md §2.1):
   back --robot NAME [PROG …]   one machine per config of NAME (baxter, pr2, aibo, pidrone,
@@ -84,6 +90,7 @@ pub fn parse(args: Vec<String>) -> Result<Command, String> {
             return Ok(match first.as_str() {
                 "test" => Command::Test(args[1..].to_vec()),
                 "config" => Command::Config(args[1..].to_vec()),
+                "vision-eval" => Command::VisionEval(args[1..].to_vec()),
                 other => Command::Reserved(other.to_string()),
             });
         }

@@ -14,7 +14,7 @@ pub fn vision() -> &'static back_vision::VisionPack {
             data_dir: std::env::current_dir().unwrap_or_else(|_| ".".into()),
             ..back_vision::VisionConfig::default()
         });
-        pack.set_progress(Arc::new(crate::progress::Bar::default()));
+        pack.set_progress(Arc::new(back_vision::progress_bar::Bar::default()));
         pack
     })
 }

@@ -3,7 +3,6 @@
 mod cli;
 mod config_cmd;
 mod machine;
-mod progress;
 mod repl;
 mod robots;
 mod run;
@@ -19,6 +18,9 @@ fn main() {
         Ok(cli::Command::Disasm(opts)) => run::disasm(&opts),
         Ok(cli::Command::Test(paths)) => test_runner::main(&paths),
         Ok(cli::Command::Config(args)) => config_cmd::main(&args),
+        Ok(cli::Command::VisionEval(args)) => {
+            back_vision::eval::main(&args, &back_vision::progress_bar::Bar::new(0, "targets"))
+        }
         Ok(cli::Command::Reserved(name)) => {
             eprintln!("back: `{name}` is not part of this build yet (it arrives with its own issue)");
             2

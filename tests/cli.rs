@@ -87,7 +87,7 @@ fn help_version_and_reserved_subcommands() {
     assert_eq!(o.status.code(), Some(0));
     let o = back(&["--version"]);
     assert!(text(&o.stdout).starts_with("back "));
-    for sub in ["sim", "eval", "vision-eval"] {
+    for sub in ["sim", "eval"] {
         let o = back(&[sub]);
         assert_eq!(o.status.code(), Some(2), "{sub}");
     }
@@ -170,4 +170,30 @@ fn the_standard_library_is_loaded_unless_no_stdlib() {
     let o = back(&["--no-stdlib", "-e", "( 3 1 2 ) sort"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(text(&o.stderr).starts_with("error: unknown word `sort`"), "{}", text(&o.stderr));
+}
+
+#[test]
+fn vision_eval_prints_its_rows_and_writes_them_as_json() {
+    // vision.md §23 test 49, on the quick targets (every family's CI rows are asserted through
+    // the same `eval::run_target` in back-vision's `targets.rs`).
+    let d = scratch("vision-eval");
+    let json = d.join("rows.json");
+    let o = back(&["vision-eval", "--tier", "ci", "--only", "T0,T10", "--json", json.to_str().expect("a path")]);
+    let out = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{out}{}", text(&o.stderr));
+    let lines: Vec<&str> = out.lines().collect();
+    assert!(lines[0].starts_with("id ") && lines[0].ends_with("status"), "{out}");
+    let rows: Vec<&str> = lines[2..].to_vec();
+    assert_eq!(rows.len(), 10, "{out}");
+    assert!(rows[..4].iter().all(|r| r.starts_with("T0 ") && r.ends_with("PASS")), "{out}");
+    for (r, id) in rows[4..].iter().zip(["T10a", "T10b", "T10c", "T10d", "T10e", "T10f"]) {
+        assert!(r.starts_with(id) && r.ends_with("FULL-ONLY"), "{r}");
+    }
+    let written: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).expect("json")).expect("valid");
+    let ids: Vec<&str> = written.as_array().expect("rows").iter().filter_map(|r| r["id"].as_str()).collect();
+    assert_eq!(ids.len(), 10);
+    assert_eq!((ids[0], ids[9]), ("T0", "T10f"));
+    let o = back(&["vision-eval", "--tier", "medium"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o.stderr).contains("unknown tier `medium`"), "{}", text(&o.stderr));
 }

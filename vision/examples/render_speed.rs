@@ -5,43 +5,11 @@
 //!
 //! `cargo run --release -p back-vision --example render_speed [-- FRAMES]` (default 200)
 
-use back_vision::camera::{CameraModel, FocalSurface, RayGeometry};
+use back_vision::camera::{CameraModel, FocalSurface};
 use back_vision::grid::GridSpec;
-use back_vision::render::{render, Aperture, NoProgress, RenderSettings};
+use back_vision::render::{render, NoProgress, RenderSettings};
 use back_vision::scene::{Quality, ScanSpec, SceneSpec};
 use std::time::Instant;
-
-/// The reference: per pixel, the §3.4 hit in f64, its cell, seven f64 sums; one thread.
-fn reference(stream: &back_vision::Stream, grid: &GridSpec, settings: &RenderSettings) -> (Vec<[f64; 7]>, u64) {
-    let mut cells = vec![[0.0f64; 7]; grid.cells()];
-    let mut rays = 0u64;
-    for f in &stream.frames {
-        let cam = &stream.cameras[&f.camera];
-        let Some(ap) = Aperture::new(cam, settings) else { continue };
-        let g = RayGeometry::new(cam, &(grid.anchor.inverse() * f.pose));
-        let (ahat, bhat) = cam.tables();
-        for v in ap.rows.0..=ap.rows.1 {
-            for (a, b) in ap.runs(v, stream.masks.get(&f.camera)) {
-                for u in a..b {
-                    rays += 1;
-                    let Some(([x, y], _)) = g.hit(FocalSurface::Height(0.0), ahat[u as usize], bhat[v as usize]) else {
-                        continue;
-                    };
-                    let Some((i, j)) = grid.cell_of(x, y) else { continue };
-                    let k = f.window(cam).offset(u, v).unwrap_or(0);
-                    let c = &mut cells[grid.index(i, j)];
-                    c[0] += 1.0;
-                    for ch in 0..3 {
-                        let p = f64::from(f.ycc[k + ch]);
-                        c[1 + ch] += p;
-                        c[4 + ch] += p * p;
-                    }
-                }
-            }
-        }
-    }
-    (cells, rays)
-}
 
 fn main() {
     let frames: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(200);
@@ -57,7 +25,7 @@ fn main() {
     let (map, report) = render(&stream, &grid, FocalSurface::Height(0.0), &settings, &NoProgress).expect("a render");
     let fast = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let (cells, rays) = reference(&stream, &grid, &settings);
+    let (cells, rays) = back_vision::eval::reference_kernel(&stream, &grid, &settings, 0.0);
     let slow = t.elapsed().as_secs_f64();
 
     // The two agree on every count (the kernels differ only in cells within 1e-9 of a boundary).

@@ -2,7 +2,11 @@
 //! the sharpest synthetic photograph of the table, refined by a parabola through the best
 //! point's neighbours.
 
+use crate::camera::{CameraModel, FocalSurface};
 use crate::error::{Result, VisionError};
+use crate::grid::{CellStats, GridSpec};
+use crate::render::{render, NoProgress, RenderSettings};
+use crate::stream::Stream;
 
 /// The camera parameters a search can move.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -27,6 +31,61 @@ impl Param {
             _ => return None,
         })
     }
+}
+
+/// M(p) of §13: the mean of var_Cb + var_Cr over the cells with n ≥ 40 (∞ when none has).
+pub fn chroma_sharpness(cells: &[CellStats]) -> f64 {
+    let (sum, n) = cells.iter().filter(|x| x.n >= 40).fold((0.0, 0u64), |(a, n), x| (a + x.var[1] + x.var[2], n + 1));
+    if n == 0 {
+        f64::INFINITY
+    } else {
+        sum / n as f64
+    }
+}
+
+/// Sets one parameter of a camera; the principal point is given as Ein's centre, less the crop
+/// corner.
+pub fn set_param(cam: &mut CameraModel, p: Param, v: f64, crop: [f64; 2]) {
+    match p {
+        Param::MuX => cam.mu[0] = v,
+        Param::MuY => cam.mu[1] = v,
+        Param::KappaX => cam.kappa[0] = v,
+        Param::KappaY => cam.kappa[1] = v,
+        Param::CenterX => cam.principal[0] = v - crop[0],
+        Param::CenterY => cam.principal[1] = v - crop[1],
+    }
+}
+
+/// The grid search of §13 for `param` of `camera` on the stream's table photograph (h = 0):
+/// (best value, M there). The stream and camera are not changed; the caller applies the value.
+#[allow(clippy::too_many_arguments)]
+pub fn calibrate(
+    stream: &Stream,
+    camera: &CameraModel,
+    param: Param,
+    crop: [f64; 2],
+    [centre, step]: [f64; 2],
+    steps: usize,
+    grid: &GridSpec,
+    settings: &RenderSettings,
+    sigma2_min: f64,
+) -> Result<(f64, f64)> {
+    let mut trial = stream.clone();
+    let mut objective = |v: f64| {
+        let mut c = camera.clone();
+        set_param(&mut c, param, v, crop);
+        if c.validate().is_err() {
+            return f64::INFINITY;
+        }
+        trial.cameras.insert(c.id.clone(), c);
+        match render(&trial, grid, FocalSurface::Height(0.0), settings, &NoProgress) {
+            Ok((map, _)) => {
+                chroma_sharpness(&map.sums.iter().map(|x| CellStats::from_sums(x, sigma2_min)).collect::<Vec<_>>())
+            }
+            Err(_) => f64::INFINITY,
+        }
+    };
+    grid_search(centre, step, steps, &mut objective)
 }
 
 /// p_i = centre + (i − ⌊S/2⌋)·step for i = 0 … S; the minimum of `objective` (ties: nearest the

@@ -17,6 +17,26 @@ fn map_image(grid: &GridSpec, colour: impl Fn(usize) -> Option<[u8; 3]>) -> RgbI
     })
 }
 
+/// A grey image of the grid with `value(cell index)` per cell.
+fn grey_image(grid: &GridSpec, value: impl Fn(usize) -> u8) -> ImageBuffer<Luma<u8>, Vec<u8>> {
+    let (nx, ny) = (grid.nx, grid.ny);
+    ImageBuffer::from_fn(nx, ny, |col, row| Luma([value(grid.index(col, ny - 1 - row))]))
+}
+
+/// Glare mask: grey 64 where pass 1 won, 255 where pass 2 won, black without a result.
+pub fn glare_mask_image(grid: &GridSpec, winner: &[u8]) -> ImageBuffer<Luma<u8>, Vec<u8>> {
+    grey_image(grid, |k| match winner.get(k) {
+        Some(&crate::reflection::FIRST_PASS) => 64,
+        Some(&crate::reflection::SECOND_PASS) => 255,
+        _ => 0,
+    })
+}
+
+/// Unobserved: 255 where unobserved, else 0.
+pub fn unobserved_image(grid: &GridSpec, unobserved: &[bool]) -> ImageBuffer<Luma<u8>, Vec<u8>> {
+    grey_image(grid, |k| if unobserved.get(k).copied().unwrap_or(false) { 255 } else { 0 })
+}
+
 /// Mean colour: each non-empty cell's (Y, Cb, Cr) mean shown through §4's inverse.
 pub fn mean_image(grid: &GridSpec, cells: &[CellStats]) -> RgbImage {
     map_image(grid, |k| cells.get(k).filter(|c| !c.is_empty()).map(|c| ycc_to_rgb(c.mean)))
@@ -68,10 +88,9 @@ pub fn counts_image(grid: &GridSpec, counts: &[u64]) -> RgbImage {
 
 /// Discrepancy density: 8-bit grey round(255·clamp(D, 0, 1)).
 pub fn density_image(grid: &GridSpec, density: &[f64]) -> ImageBuffer<Luma<u8>, Vec<u8>> {
-    let (nx, ny) = (grid.nx, grid.ny);
-    ImageBuffer::from_fn(nx, ny, |col, row| {
-        let d = density.get(grid.index(col, ny - 1 - row)).copied().unwrap_or(0.0);
-        Luma([(255.0 * if d.is_nan() { 0.0 } else { d.clamp(0.0, 1.0) } + 0.5).floor() as u8])
+    grey_image(grid, |k| {
+        let d = density.get(k).copied().unwrap_or(0.0);
+        (255.0 * if d.is_nan() { 0.0 } else { d.clamp(0.0, 1.0) } + 0.5).floor() as u8
     })
 }
 

@@ -245,6 +245,92 @@ pub fn score(
     }
 }
 
+/// The model turned by one of the search's orientations, sampled at whole-cell offsets: the
+/// supported offsets (di, dj) and the model's Gaussian there (a candidate sits on a cell
+/// centre, so every candidate of that orientation shares these samples).
+struct TurnedModel {
+    offsets: Vec<(i64, i64, [f64; 3], [f64; 3])>,
+}
+
+impl TurnedModel {
+    fn new(m: &ObjectModel, theta: f64, cell: f64, settings: &ModelSettings) -> TurnedModel {
+        let r = reach(m);
+        let mut offsets = vec![];
+        for dj in -r..=r {
+            for di in -r..=r {
+                let (qx, qy) = to_model(di as f64 * cell, dj as f64 * cell, 0.0, 0.0, theta);
+                if support_at(m, qx, qy) <= settings.support_threshold {
+                    continue;
+                }
+                if let Some((model, _)) = sample(m, qx, qy, settings.min_count) {
+                    offsets.push((di, dj, model.mean, model.var.map(|v| v.max(settings.sigma2_min))));
+                }
+            }
+        }
+        TurnedModel { offsets }
+    }
+}
+
+/// Per scene cell, what scoring needs whatever the model: whether observed and predicted are
+/// dense enough, and Σ_ch ln N(observed; predicted).
+fn scene_terms(
+    observed: &StatsMap,
+    predicted: &StatsMap,
+    settings: &ModelSettings,
+    change: &DiscrepancySettings,
+) -> Vec<Option<f64>> {
+    observed
+        .cells
+        .par_iter()
+        .zip(&predicted.cells)
+        .map(|(o, p)| {
+            (o.n >= settings.min_count && p.n >= settings.min_count).then(|| {
+                change
+                    .predicted_variance(p)
+                    .into_iter()
+                    .enumerate()
+                    .map(|(ch, s2)| ln_normal(o.mean[ch], p.mean[ch], s2))
+                    .sum()
+            })
+        })
+        .collect()
+}
+
+/// `score` at the centre of cell (ci, cj) with a turned model: the same sum, from the shared
+/// samples.
+fn score_on_cell(
+    t: &TurnedModel,
+    observed: &StatsMap,
+    terms: &[Option<f64>],
+    ci: i64,
+    cj: i64,
+    settings: &ModelSettings,
+) -> f64 {
+    let g = &observed.grid;
+    let (nx, ny) = (i64::from(g.nx), i64::from(g.ny));
+    let (mut total, mut support, mut covered) = (0.0, 0u64, 0u64);
+    for &(di, dj, mean, var) in &t.offsets {
+        let (i, j) = (ci + di, cj + dj);
+        if i < 0 || j < 0 || i >= nx || j >= ny {
+            continue;
+        }
+        support += 1;
+        let k = (i + nx * j) as usize;
+        let Some(background) = terms[k] else { continue };
+        covered += 1;
+        let o = &observed.cells[k];
+        for ch in 0..3 {
+            total += ln_normal(o.mean[ch], mean[ch], var[ch]);
+        }
+        total -= background;
+    }
+    if support == 0 || (covered as f64) < settings.min_coverage * support as f64 {
+        f64::NEG_INFINITY
+    } else {
+        total
+    }
+}
+
 /// One candidate: correlation, orientation index, cell.
 #[derive(Clone, Copy, Debug)]
 struct Candidate {
@@ -353,8 +439,15 @@ fn candidates(m: &ObjectModel, density: &[f64], grid: &GridSpec, settings: &Mode
                 .collect::<Vec<_>>()
         })
         .collect();
-    all.sort_by(|a, b| b.c.total_cmp(&a.c).then(a.o.cmp(&b.o)).then(a.j.cmp(&b.j)).then(a.i.cmp(&b.i)));
+    // A total order (ties by o, j, i), so selecting the best D before sorting them gives the
+    // same list as sorting everything.
+    let order =
+        |a: &Candidate, b: &Candidate| b.c.total_cmp(&a.c).then(a.o.cmp(&b.o)).then(a.j.cmp(&b.j)).then(a.i.cmp(&b.i));
+    if all.len() > settings.search_depth && settings.search_depth > 0 {
+        all.select_nth_unstable_by(settings.search_depth - 1, order);
+    }
     all.truncate(settings.search_depth);
+    all.sort_by(order);
     all
 }
 
@@ -397,11 +490,17 @@ pub fn localize(
             Located { x, y, theta, score: c.c }
         })
     } else {
+        let turned: Vec<TurnedModel> = (0..settings.orientations.max(1))
+            .into_par_iter()
+            .map(|o| TurnedModel::new(m, TAU * o as f64 / n, g.cell, settings))
+            .collect();
+        let terms = scene_terms(observed, predicted, settings, change);
         cands
             .par_iter()
             .map(|c| {
                 let (x, y, theta) = pose(c);
-                Located { x, y, theta, score: score_at(x, y, theta) }
+                let score = score_on_cell(&turned[c.o], observed, &terms, i64::from(c.i), i64::from(c.j), settings);
+                Located { x, y, theta, score }
             })
             .collect::<Vec<_>>()
             .into_iter()
@@ -432,6 +531,28 @@ pub fn localize(
         }
     }
     best.theta = wrap(best.theta);
+    Ok(best)
+}
+
+/// The best of `models` (by name order, ties keep the first) localized in the scene (§11.4):
+/// its index and pose, `None` without models.
+pub fn classify(
+    models: &[&ObjectModel],
+    observed: &StatsMap,
+    predicted: &StatsMap,
+    density: &[f64],
+    settings: &ModelSettings,
+    change: &DiscrepancySettings,
+) -> Result<Option<(usize, Located)>> {
+    let mut order: Vec<usize> = (0..models.len()).collect();
+    order.sort_by(|a, b| models[*a].name.cmp(&models[*b].name));
+    let mut best: Option<(usize, Located)> = None;
+    for k in order {
+        let l = localize(models[k], observed, predicted, density, settings, change)?;
+        if best.as_ref().is_none_or(|(_, b)| l.score > b.score) {
+            best = Some((k, l));
+        }
+    }
     Ok(best)
 }
 

@@ -2,12 +2,14 @@
 //! baffle and mask, the per-frame pixel → cell map K, and the splat kernel with exact integer
 //! accumulators, parallel over frame chunks and bit-identical for any thread count or order.
 
-use crate::camera::{CameraModel, FocalSurface, RayGeometry};
+use crate::camera::{CameraModel, FocalSurface, Iso3, RayGeometry};
 use crate::error::{Result, VisionError};
 use crate::grid::{GridSpec, Sums, SumsMap};
 use crate::stream::{Frame, Mask, Stream};
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
+use std::collections::BTreeMap;
+use std::sync::Arc;
 
 /// A cell's squares overflow u32 after this many rays of value 255: a worker's working cell
 /// is spilled into its exact u64 totals when its count reaches it (§6.2).
@@ -55,6 +57,9 @@ pub struct RenderReport {
     pub frames_missing_map: usize,
     pub rays_cast: u64,
     pub rays_in_map: u64,
+    /// The bytes of the accumulators the render allocated: the workers' u32 cells and spills
+    /// and the u64 totals (T10e).
+    pub accumulator_bytes: u64,
     /// Things a word prints (an aperture clipped to the image, no ray on the map).
     pub warnings: Vec<String>,
 }
@@ -194,19 +199,214 @@ impl CellMap {
     }
 }
 
+/// A camera's pixel tables for a render: the undistortion tables, the aperture, and the usable
+/// column runs of each aperture row (aperture, baffle and mask), from row `aperture.rows.0`.
+pub struct CameraPlan {
+    ahat: Vec<f64>,
+    bhat: Vec<f64>,
+    aperture: Aperture,
+    runs: Vec<Vec<(u32, u32)>>,
+}
+
+/// What every render of a stream on a grid shares, whatever the surface: the per-camera tables
+/// and the frame selection. Built once per render or per sweep, labelling or refinement pass.
+pub struct RayPlan {
+    pub grid: GridSpec,
+    pub settings: RenderSettings,
+    cameras: BTreeMap<String, Arc<CameraPlan>>,
+    /// The selected frames (§7.1).
+    pub selected: Vec<usize>,
+    /// Aperture warnings, once per plan.
+    pub warnings: Vec<String>,
+}
+
+impl RayPlan {
+    pub fn new(stream: &Stream, grid: &GridSpec, settings: &RenderSettings) -> Result<RayPlan> {
+        if stream.is_empty() {
+            return Err(VisionError::EmptyStream);
+        }
+        let mut warnings = vec![];
+        let mut cameras = BTreeMap::new();
+        for (id, cam) in &stream.cameras {
+            let Some(aperture) = Aperture::new(cam, settings) else { continue };
+            if aperture.clipped {
+                warnings.push(format!(
+                    "the aperture of {} × {} is clipped to camera `{id}` ({} × {})",
+                    settings.aperture[0], settings.aperture[1], cam.width, cam.height
+                ));
+            }
+            let runs = (aperture.rows.0..=aperture.rows.1).map(|v| aperture.runs(v, stream.masks.get(id))).collect();
+            let (ahat, bhat) = cam.tables();
+            cameras.insert(id.clone(), Arc::new(CameraPlan { ahat, bhat, aperture, runs }));
+        }
+        let selected = select_frames(stream.len(), settings.stride, settings.cap);
+        Ok(RayPlan { grid: grid.clone(), settings: settings.clone(), cameras, selected, warnings })
+    }
+
+    /// Frame `index` of the stream at camera pose `pose` (base frame) ready to splat onto
+    /// `surface`, or `None` (counted in `report`) when the tilt or the surface rules it out.
+    pub fn prepare<'a>(
+        &self,
+        stream: &'a Stream,
+        index: usize,
+        pose: &Iso3,
+        surface: FocalSurface,
+        report: &mut RenderReport,
+    ) -> Result<Option<PreparedFrame<'a>>> {
+        let frame = &stream.frames[index];
+        let (Some(cam), Some(plan)) = (stream.cameras.get(&frame.camera), self.cameras.get(&frame.camera)) else {
+            return Err(VisionError::UnknownCamera { index, camera: frame.camera.clone() });
+        };
+        let ap = &plan.aperture;
+        let win = frame.window(cam);
+        let inside = ap.cols.0 >= win.u0
+            && ap.cols.1 < win.u0 + win.width
+            && ap.rows.0 >= win.v0
+            && ap.rows.1 < win.v0 + win.height;
+        if !inside && !report.warnings.iter().any(|w| w.starts_with("the aperture is larger than the cropped")) {
+            report.warnings.push("the aperture is larger than the cropped frames: it is clipped to them".into());
+        }
+        let t_mc = self.grid.anchor.inverse() * pose;
+        let g = RayGeometry::new(cam, &t_mc);
+        if g.tilt() > self.settings.max_tilt + 1e-12 {
+            report.skipped_tilt += 1;
+            return Ok(None);
+        }
+        if let FocalSurface::Height(h) = surface {
+            let in_front =
+                g.origin.z > h && ap.corners(&plan.ahat, &plan.bhat).iter().all(|&(a, b)| g.direction(a, b).z < 0.0);
+            if !in_front {
+                report.skipped_not_in_front += 1;
+                return Ok(None);
+            }
+        }
+        Ok(Some(PreparedFrame {
+            index,
+            frame,
+            map: CellMap::new(&g, &self.grid, surface),
+            plan: plan.clone(),
+            window: win,
+            height: g.origin.z,
+        }))
+    }
+
+    /// The selected frames at their stream poses, prepared for `surface`.
+    pub fn prepare_selected<'a>(
+        &self,
+        stream: &'a Stream,
+        surface: FocalSurface,
+        report: &mut RenderReport,
+    ) -> Result<Vec<PreparedFrame<'a>>> {
+        let mut prepared = Vec::with_capacity(self.selected.len());
+        for &index in &self.selected {
+            if let Some(p) = self.prepare(stream, index, &stream.frames[index].pose, surface, report)? {
+                prepared.push(p);
+            }
+        }
+        Ok(prepared)
+    }
+
+    /// The number of usable rays each frame of camera `camera` casts (its ray ordinals are
+    /// 0 … this − 1), before cropping.
+    pub fn rays_per_frame(&self, camera: &str) -> u64 {
+        self.cameras.get(camera).map_or(0, |p| p.runs.iter().flatten().map(|&(a, b)| u64::from(b - a)).sum())
+    }
+}
+
 /// A frame ready to splat: its cell map and where its rays come from.
-struct Prepared<'a> {
+pub struct PreparedFrame<'a> {
+    /// The frame's index in the stream.
+    pub index: usize,
     frame: &'a Frame,
     map: CellMap,
-    aperture: Aperture,
-    /// The usable column runs of each aperture row (aperture, baffle and mask), from row
-    /// `aperture.rows.0`.
-    runs: &'a [Vec<(u32, u32)>],
-    ahat: &'a [f64],
-    bhat: &'a [f64],
+    plan: Arc<CameraPlan>,
     window: crate::stream::PixelRect,
     /// The camera's height above the table (M frame), for `CameraDepth`'s height layer.
     height: f64,
+}
+
+/// One ray that lands on the map: its ordinal among the frame's cast rays (the same on every
+/// surface), its pixel, its cell and its YCbCr bytes.
+#[derive(Clone, Copy)]
+pub struct Ray<'p> {
+    pub ordinal: u32,
+    pub u: u32,
+    pub v: u32,
+    pub cell: usize,
+    pub ycc: &'p [u8],
+}
+
+impl PreparedFrame<'_> {
+    /// Calls `visit` for every ray that lands on an nx × ny map; returns (cast, landed).
+    #[inline]
+    pub fn for_each_ray(&self, nx: usize, ny: usize, mut visit: impl FnMut(Ray)) -> (u64, u64) {
+        let (nxf, nyf) = (nx as f64, ny as f64);
+        let plan = &*self.plan;
+        let mut cast = 0u64;
+        let mut landed = 0u64;
+        let mut ordinal = 0u32;
+        let w = &self.window;
+        let (k00, k10, k20) = (self.map.k[(0, 0)], self.map.k[(1, 0)], self.map.k[(2, 0)]);
+        for v in plan.aperture.rows.0..=plan.aperture.rows.1 {
+            let runs = &plan.runs[(v - plan.aperture.rows.0) as usize];
+            if v < w.v0 || v >= w.v0 + w.height {
+                continue;
+            }
+            let row = self.map.row(plan.bhat[v as usize]);
+            let row_start = (v - w.v0) as usize * w.width as usize * 3;
+            let line = &self.frame.ycc[row_start..row_start + w.width as usize * 3];
+            for &(a, b) in runs {
+                let (a, b) = (a.max(w.u0), b.min(w.u0 + w.width));
+                if a >= b {
+                    continue;
+                }
+                cast += u64::from(b - a);
+                // The same arithmetic as `CellMap::at`, with the matrix entries in registers and
+                // the pixels walked without index checks.
+                let ahat = &plan.ahat[a as usize..b as usize];
+                let pixels = line[(a - w.u0) as usize * 3..(b - w.u0) as usize * 3].chunks_exact(3);
+                for ((&ah, px), u) in ahat.iter().zip(pixels).zip(a..b) {
+                    let this = ordinal;
+                    ordinal += 1;
+                    let r = 1.0 / (k20 * ah + row[2]);
+                    let (x, y) = ((k00 * ah + row[0]) * r, (k10 * ah + row[1]) * r);
+                    let (i, j) = (x.floor(), y.floor());
+                    if !(i >= 0.0 && j >= 0.0 && i < nxf && j < nyf) {
+                        continue;
+                    }
+                    landed += 1;
+                    visit(Ray { ordinal: this, u, v, cell: i as usize + nx * j as usize, ycc: px });
+                }
+            }
+        }
+        (cast, landed)
+    }
+}
+
+impl PreparedFrame<'_> {
+    /// Calls `visit` for every usable ray whose pixel has u and v divisible by `step`, with its
+    /// hit in cell units (cell (i, j) spans [i, i + 1) × [j, j + 1)) and its YCbCr bytes (pose
+    /// refinement's subsampled rays, which interpolate between cells).
+    pub fn for_each_sampled_ray(&self, step: u32, mut visit: impl FnMut(f64, f64, &[u8])) {
+        let step = step.max(1);
+        let plan = &*self.plan;
+        let w = &self.window;
+        for v in plan.aperture.rows.0..=plan.aperture.rows.1 {
+            if v % step != 0 || v < w.v0 || v >= w.v0 + w.height {
+                continue;
+            }
+            let row = self.map.row(plan.bhat[v as usize]);
+            let row_start = (v - w.v0) as usize * w.width as usize * 3;
+            for &(a, b) in &plan.runs[(v - plan.aperture.rows.0) as usize] {
+                let (a, b) = (a.max(w.u0), b.min(w.u0 + w.width));
+                for u in (a.next_multiple_of(step)..b).step_by(step as usize) {
+                    let (x, y) = self.map.at(plan.ahat[u as usize], &row);
+                    let k = row_start + (u - w.u0) as usize * 3;
+                    visit(x, y, &self.frame.ycc[k..k + 3]);
+                }
+            }
+        }
+    }
 }
 
 /// A worker's private accumulators: compact u32 cells and the exact sums of cells it spilled.
@@ -221,58 +421,32 @@ impl Worker {
         Worker { cells: vec![[0; 8]; n], spilled: vec![], report: RenderReport::default() }
     }
 
-    fn splat(&mut self, p: &Prepared, nx: usize, ny: usize) {
-        let (nxf, nyf) = (nx as f64, ny as f64);
-        let mut cast = 0u64;
-        let mut landed = 0u64;
-        for v in p.aperture.rows.0..=p.aperture.rows.1 {
-            let row = p.map.row(p.bhat[v as usize]);
-            let w = &p.window;
-            if v < w.v0 || v >= w.v0 + w.height {
-                continue;
+    fn splat<F: Fn(&PreparedFrame, &Ray) -> bool>(&mut self, p: &PreparedFrame, nx: usize, ny: usize, keep: &F) {
+        let cells = &mut self.cells;
+        let spilled = &mut self.spilled;
+        let (cast, landed) = p.for_each_ray(nx, ny, |ray| {
+            if !keep(p, &ray) {
+                return;
             }
-            let row_start = (v - w.v0) as usize * w.width as usize * 3;
-            let line = &p.frame.ycc[row_start..row_start + w.width as usize * 3];
-            for &(a, b) in &p.runs[(v - p.aperture.rows.0) as usize] {
-                let (a, b) = (a.max(w.u0), b.min(w.u0 + w.width));
-                if a >= b {
-                    continue;
+            let Some(c) = cells.get_mut(ray.cell) else { return };
+            let px = ray.ycc;
+            let (yy, cb, cr) = (u32::from(px[0]), u32::from(px[1]), u32::from(px[2]));
+            c[0] += 1;
+            c[1] += yy;
+            c[2] += cb;
+            c[3] += cr;
+            c[4] += yy * yy;
+            c[5] += cb * cb;
+            c[6] += cr * cr;
+            if c[0] == MAX_WORKING_RAYS {
+                let mut s = [0u64; 8];
+                for (t, w) in s.iter_mut().zip(c.iter()) {
+                    *t = u64::from(*w);
                 }
-                cast += u64::from(b - a);
-                // The same arithmetic as `CellMap::at`, with the matrix entries in registers and
-                // the pixels walked without index checks.
-                let (k00, k10, k20) = (p.map.k[(0, 0)], p.map.k[(1, 0)], p.map.k[(2, 0)]);
-                let ahat = &p.ahat[a as usize..b as usize];
-                let pixels = line[(a - w.u0) as usize * 3..(b - w.u0) as usize * 3].chunks_exact(3);
-                for (&ah, px) in ahat.iter().zip(pixels) {
-                    let r = 1.0 / (k20 * ah + row[2]);
-                    let (x, y) = ((k00 * ah + row[0]) * r, (k10 * ah + row[1]) * r);
-                    let (i, j) = (x.floor(), y.floor());
-                    if !(i >= 0.0 && j >= 0.0 && i < nxf && j < nyf) {
-                        continue;
-                    }
-                    landed += 1;
-                    let k = i as usize + nx * j as usize;
-                    let Some(c) = self.cells.get_mut(k) else { continue };
-                    let (yy, cb, cr) = (u32::from(px[0]), u32::from(px[1]), u32::from(px[2]));
-                    c[0] += 1;
-                    c[1] += yy;
-                    c[2] += cb;
-                    c[3] += cr;
-                    c[4] += yy * yy;
-                    c[5] += cb * cb;
-                    c[6] += cr * cr;
-                    if c[0] == MAX_WORKING_RAYS {
-                        let mut s = [0u64; 8];
-                        for (t, w) in s.iter_mut().zip(c.iter()) {
-                            *t = u64::from(*w);
-                        }
-                        self.spilled.push((k, s));
-                        *c = [0; 8];
-                    }
-                }
+                spilled.push((ray.cell, s));
+                *c = [0; 8];
             }
-        }
+        });
         self.report.rays_cast += cast;
         self.report.rays_in_map += landed;
         self.report.frames_used += 1;
@@ -303,78 +477,34 @@ pub fn render_into(
     settings: &RenderSettings,
     progress: &dyn Progress,
 ) -> Result<RenderReport> {
-    if stream.is_empty() {
-        return Err(VisionError::EmptyStream);
+    let plan = RayPlan::new(stream, &map.grid, settings)?;
+    render_with(map, &plan, stream, surface, progress, &|_, _| true)
+}
+
+/// Renders `surface` from a plan, counting only the rays `keep` accepts (the reflection and
+/// labelling passes filter rays; a plain render keeps them all).
+pub fn render_with<F: Fn(&PreparedFrame, &Ray) -> bool + Sync>(
+    map: &mut SumsMap,
+    plan: &RayPlan,
+    stream: &Stream,
+    surface: FocalSurface,
+    progress: &dyn Progress,
+    keep: &F,
+) -> Result<RenderReport> {
+    check_surface(surface)?;
+    let grid = plan.grid.clone();
+    if map.grid.nx != grid.nx || map.grid.ny != grid.ny {
+        return Err(VisionError::InvalidArgument("a map of another grid size".into()));
     }
-    match surface {
-        FocalSurface::Height(h) if !h.is_finite() => {
-            return Err(VisionError::InvalidArgument(format!("the plane height must be finite, not {h}")))
-        }
-        FocalSurface::CameraDepth(z) if !(z.is_finite() && z > 0.0) => {
-            return Err(VisionError::InvalidArgument(format!("the camera depth must be positive, not {z}")))
-        }
-        _ => {}
-    }
-    let grid = map.grid.clone();
-    let selected = select_frames(stream.len(), settings.stride, settings.cap);
-    let mut report = RenderReport { frames_selected: selected.len(), ..RenderReport::default() };
-    // Per camera: the undistortion tables and the aperture.
-    let mut tables = std::collections::BTreeMap::new();
-    for (id, cam) in &stream.cameras {
-        let Some(ap) = Aperture::new(cam, settings) else { continue };
-        if ap.clipped {
-            report.warnings.push(format!(
-                "the aperture of {} × {} is clipped to camera `{id}` ({} × {})",
-                settings.aperture[0], settings.aperture[1], cam.width, cam.height
-            ));
-        }
-        let runs: Vec<Vec<(u32, u32)>> = (ap.rows.0..=ap.rows.1).map(|v| ap.runs(v, stream.masks.get(id))).collect();
-        tables.insert(id.clone(), (cam.tables(), ap, runs));
-    }
-    let to_map = grid.anchor.inverse();
-    let mut prepared = vec![];
-    for &index in &selected {
-        let frame = &stream.frames[index];
-        let (Some(cam), Some(((ahat, bhat), ap, runs))) =
-            (stream.cameras.get(&frame.camera), tables.get(&frame.camera))
-        else {
-            return Err(VisionError::UnknownCamera { index, camera: frame.camera.clone() });
-        };
-        let win = frame.window(cam);
-        let inside = ap.cols.0 >= win.u0
-            && ap.cols.1 < win.u0 + win.width
-            && ap.rows.0 >= win.v0
-            && ap.rows.1 < win.v0 + win.height;
-        if !inside && !report.warnings.iter().any(|w| w.starts_with("the aperture is larger than the cropped")) {
-            report.warnings.push("the aperture is larger than the cropped frames: it is clipped to them".into());
-        }
-        let t_mc = to_map * frame.pose;
-        let g = RayGeometry::new(cam, &t_mc);
-        if g.tilt() > settings.max_tilt + 1e-12 {
-            report.skipped_tilt += 1;
-            continue;
-        }
-        if let FocalSurface::Height(h) = surface {
-            let in_front = g.origin.z > h && ap.corners(ahat, bhat).iter().all(|&(a, b)| g.direction(a, b).z < 0.0);
-            if !in_front {
-                report.skipped_not_in_front += 1;
-                continue;
-            }
-        }
-        prepared.push(Prepared {
-            frame,
-            map: CellMap::new(&g, &grid, surface),
-            aperture: *ap,
-            runs,
-            ahat,
-            bhat,
-            window: frame.window(cam),
-            height: g.origin.z,
-        });
-    }
+    let mut report = RenderReport {
+        frames_selected: plan.selected.len(),
+        warnings: plan.warnings.clone(),
+        ..RenderReport::default()
+    };
+    let prepared = plan.prepare_selected(stream, surface, &mut report)?;
     // In frames: the skipped ones count as done at once.
-    progress.start("render", selected.len() as u64);
-    progress.advance((selected.len() - prepared.len()) as u64);
+    progress.start("render", plan.selected.len() as u64);
+    progress.advance((plan.selected.len() - prepared.len()) as u64);
     let (nx, ny) = (grid.nx as usize, grid.ny as usize);
     let workers = rayon::current_num_threads().max(1).min(prepared.len().max(1));
     let chunk = prepared.len().div_ceil(workers).max(1);
@@ -383,13 +513,21 @@ pub fn render_into(
         .map(|frames| {
             let mut w = Worker::new(grid.cells());
             for p in frames {
-                w.splat(p, nx, ny);
+                w.splat(p, nx, ny, keep);
                 progress.advance(1);
             }
             w
         })
         .collect();
     progress.finish();
+    let working: usize = results
+        .iter()
+        .map(|w| {
+            w.cells.capacity() * std::mem::size_of::<[u32; 8]>()
+                + w.spilled.capacity() * std::mem::size_of::<(usize, Sums)>()
+        })
+        .sum();
+    report.accumulator_bytes = (working + map.sums.capacity() * std::mem::size_of::<Sums>()) as u64;
     for w in &results {
         for (t, c) in map.sums.iter_mut().zip(&w.cells) {
             for k in 0..7 {
@@ -421,6 +559,19 @@ pub fn render_into(
         ));
     }
     Ok(report)
+}
+
+/// A surface a render can use: a finite height or a positive camera depth.
+fn check_surface(surface: FocalSurface) -> Result<()> {
+    match surface {
+        FocalSurface::Height(h) if !h.is_finite() => {
+            Err(VisionError::InvalidArgument(format!("the plane height must be finite, not {h}")))
+        }
+        FocalSurface::CameraDepth(z) if !(z.is_finite() && z > 0.0) => {
+            Err(VisionError::InvalidArgument(format!("the camera depth must be positive, not {z}")))
+        }
+        _ => Ok(()),
+    }
 }
 
 #[cfg(test)]

@@ -51,6 +51,7 @@ mod tag {
     pub const PLACEMENT: u64 = 4;
     pub const POSE_NOISE: u64 = 5;
     pub const JITTER: u64 = 6;
+    pub const FRAME_PERTURBATION: u64 = 7;
 }
 
 fn smoothstep(t: f64) -> f64 {
@@ -105,8 +106,9 @@ fn magic_paper(x: f64, y: f64) -> [f64; 3] {
     [0, 1, 2].map(|c| (a[c] + 14.0 * v[c]).clamp(0.0, 255.0))
 }
 
-/// An object's footprint: boxes (x-extent, y-extent, centre offset) in its own frame, or a
-/// vertical cylinder.
+/// An object's solid: boxes (x-extent, y-extent, centre offset) in its own frame, a vertical
+/// cylinder, or one of the curved glossy solids of §17.3. Every solid stands on the table
+/// (z = 0) and its top-most point is at the kind's `height`.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
     /// Axis-aligned boxes in the object frame: (x0, x1, y0, y1).
@@ -114,6 +116,35 @@ pub enum Shape {
     Cylinder {
         radius: f64,
     },
+    /// The `dome`: a vertical cylinder of `radius` capped by the sphere of `sphere_radius`
+    /// whose top is at the kind's height, i.e. the solid cylinder ∩ ball. §17.3's dome
+    /// (cylinder r 3 × 2 with a cap of sphere radius 4 and cap height 1.5) is not exactly
+    /// consistent: the cap cut at z = 2 has base radius √(4² − 2.5²) ≈ 3.12 > 3. Clipping the
+    /// cap to the cylinder's radius (the reading taken here) makes the wall rise to
+    /// z = 3.5 − 4 + √(4² − 3²) ≈ 2.146 cm at the rim and keeps the footprint a 3 cm disc.
+    Dome {
+        radius: f64,
+        sphere_radius: f64,
+    },
+    /// The upper half of an ellipsoid with these semi-axes (x, y, z) resting on the table; the
+    /// z semi-axis is the height.
+    HalfEllipsoid {
+        semi: [f64; 3],
+    },
+}
+
+impl Shape {
+    /// The radius of a vertical cylinder about the object's origin that holds the footprint.
+    fn bound(&self) -> f64 {
+        match self {
+            Shape::Boxes(boxes) => boxes
+                .iter()
+                .flat_map(|b| [b[0].hypot(b[2]), b[0].hypot(b[3]), b[1].hypot(b[2]), b[1].hypot(b[3])])
+                .fold(0.0, f64::max),
+            Shape::Cylinder { radius } | Shape::Dome { radius, .. } => *radius,
+            Shape::HalfEllipsoid { semi } => semi[0].max(semi[1]),
+        }
+    }
 }
 
 /// One of the objects of §17.3.
@@ -124,6 +155,8 @@ pub struct ObjectKind {
     pub height: f64,
     pub rgb: [f64; 3],
     pub textured: bool,
+    /// The specular coefficient k_s of §17.4 (0 = matte: no highlight).
+    pub specular: f64,
 }
 
 fn centred_box(sx: f64, sy: f64) -> Shape {
@@ -138,6 +171,7 @@ pub fn object_kinds() -> Vec<ObjectKind> {
         height: h,
         rgb,
         textured,
+        specular: 0.0,
     };
     vec![
         o("banana", centred_box(0.12, 0.03), 0.036, [225.0, 200.0, 40.0], true),
@@ -161,9 +195,31 @@ pub fn object_kinds() -> Vec<ObjectKind> {
     ]
 }
 
-/// An object kind by name.
+/// The k_s of the glossy objects (§17.3).
+const GLOSSY_KS: f64 = 0.6;
+
+/// The glossy objects of preset `glossy` (§17.3, k_s = 0.6): `tile`, `dome` and `spoon`. They
+/// are kept apart from `object_kinds`, which is Table 5.1's ten; all three are textured with
+/// waves so that depth from focus has something to focus on.
+pub fn glossy_kinds() -> Vec<ObjectKind> {
+    let o = |name: &str, shape, h: f64, rgb: [f64; 3]| ObjectKind {
+        name: name.into(),
+        shape,
+        height: h,
+        rgb,
+        textured: true,
+        specular: GLOSSY_KS,
+    };
+    vec![
+        o("tile", centred_box(0.08, 0.08), 0.005, [90.0, 140.0, 200.0]),
+        o("dome", Shape::Dome { radius: 0.03, sphere_radius: 0.04 }, 0.035, [200.0, 200.0, 210.0]),
+        o("spoon", Shape::HalfEllipsoid { semi: [0.05, 0.015, 0.012] }, 0.012, [190.0, 190.0, 195.0]),
+    ]
+}
+
+/// An object kind by name: one of the ten of Table 5.1 or a glossy one.
 pub fn object_kind(name: &str) -> Option<ObjectKind> {
-    object_kinds().into_iter().find(|k| k.name == name)
+    object_kinds().into_iter().chain(glossy_kinds()).find(|k| k.name == name)
 }
 
 /// An object at (x, y, θ) in the map frame.
@@ -187,22 +243,47 @@ impl Placed {
         Vector3::new(c * d.x + s * d.y, -s * d.x + c * d.y, d.z)
     }
 
+    /// The map-frame direction of an object-frame vector.
+    fn dir_from_object(&self, d: &Vector3<f64>) -> Vector3<f64> {
+        let (s, c) = self.theta.sin_cos();
+        Vector3::new(c * d.x - s * d.y, s * d.x + c * d.y, d.z)
+    }
+
     /// The nearest hit of the ray with this object: ray parameter, object-frame point, and
-    /// the normal's z (1 on top, 0 on the sides).
-    fn intersect(&self, o: &Point3<f64>, d: &Vector3<f64>) -> Option<(f64, Point3<f64>, f64)> {
+    /// the object-frame unit normal there (z is 1 on flat tops and 0 on vertical sides; yaw
+    /// leaves z unchanged, so it is the map-frame normal's z too).
+    /// Whether a downward ray surely passes the object: its stretch between the object's top and
+    /// the table stays farther from the object's vertical axis than the footprint reaches (a
+    /// cheap test that spares most rays the exact intersection; it never rules out a hit).
+    fn missed(&self, o: &Point3<f64>, d: &Vector3<f64>) -> bool {
+        if d.z >= 0.0 {
+            return false;
+        }
+        let (t0, t1) = (((self.kind.height - o.z) / d.z).max(0.0), (-o.z / d.z).max(0.0));
+        let (ax, ay) = (o.x + d.x * t0 - self.x, o.y + d.y * t0 - self.y);
+        let (bx, by) = (o.x + d.x * t1 - self.x, o.y + d.y * t1 - self.y);
+        let (ex, ey) = (bx - ax, by - ay);
+        let len2 = ex * ex + ey * ey;
+        let s = if len2 > 0.0 { (-(ax * ex + ay * ey) / len2).clamp(0.0, 1.0) } else { 0.0 };
+        let (cx, cy) = (ax + ex * s, ay + ey * s);
+        let r = self.kind.shape.bound() * (1.0 + 1e-9) + 1e-9;
+        cx * cx + cy * cy > r * r
+    }
+
+    fn intersect(&self, o: &Point3<f64>, d: &Vector3<f64>) -> Option<(f64, Point3<f64>, Vector3<f64>)> {
         let (oo, dd) = (self.to_object(o), self.dir_to_object(d));
         let h = self.kind.height;
-        let mut best: Option<(f64, Point3<f64>, f64)> = None;
-        let mut consider = |t: f64, nz: f64| {
+        let mut best: Option<(f64, Point3<f64>, Vector3<f64>)> = None;
+        let mut consider = |t: f64, n: Vector3<f64>| {
             if t > 1e-9 && best.is_none_or(|b| t < b.0) {
-                best = Some((t, oo + dd * t, nz));
+                best = Some((t, oo + dd * t, n));
             }
         };
         match &self.kind.shape {
             Shape::Boxes(boxes) => {
                 for b in boxes {
-                    if let Some((t, nz)) = slab(&oo, &dd, [b[0], b[1]], [b[2], b[3]], [0.0, h]) {
-                        consider(t, nz);
+                    if let Some((t, n)) = slab(&oo, &dd, [b[0], b[1]], [b[2], b[3]], [0.0, h]) {
+                        consider(t, n);
                     }
                 }
             }
@@ -212,7 +293,7 @@ impl Placed {
                     let t = (h - oo.z) / dd.z;
                     let p = oo + dd * t;
                     if p.x * p.x + p.y * p.y <= r * r {
-                        consider(t, 1.0);
+                        consider(t, Vector3::z());
                     }
                 }
                 let a = dd.x * dd.x + dd.y * dd.y;
@@ -222,11 +303,46 @@ impl Placed {
                     let disc = b * b - 4.0 * a * c;
                     if disc >= 0.0 {
                         let t = (-b - disc.sqrt()) / (2.0 * a);
-                        let z = oo.z + dd.z * t;
-                        if (0.0..=h).contains(&z) {
-                            consider(t, 0.0);
+                        let p = oo + dd * t;
+                        if (0.0..=h).contains(&p.z) {
+                            consider(t, Vector3::new(p.x / r, p.y / r, 0.0));
                         }
                     }
+                }
+            }
+            Shape::Dome { radius, sphere_radius } => {
+                // A convex solid (cylinder ∩ slab ∩ ball): the ray enters it where it has
+                // entered all three, and the normal is the last-entered part's.
+                let centre = Vector3::new(0.0, 0.0, h - sphere_radius);
+                let parts = [
+                    vertical_cylinder_span(&oo, &dd, *radius),
+                    z_span(&oo, &dd, 0.0, h),
+                    ellipsoid_span(&oo, &dd, centre, [*sphere_radius; 3]),
+                ];
+                if let Some((t, part)) = convex_entry(&parts) {
+                    let p = oo + dd * t;
+                    let n = match part {
+                        0 => Vector3::new(p.x, p.y, 0.0) / *radius,
+                        1 => Vector3::new(0.0, 0.0, -dd.z.signum()),
+                        _ => (p.coords - centre) / *sphere_radius,
+                    };
+                    consider(t, n);
+                }
+            }
+            Shape::HalfEllipsoid { semi } => {
+                let parts = [z_span(&oo, &dd, 0.0, h), ellipsoid_span(&oo, &dd, Vector3::zeros(), *semi)];
+                if let Some((t, part)) = convex_entry(&parts) {
+                    let p = oo + dd * t;
+                    let n = match part {
+                        0 => Vector3::new(0.0, 0.0, -dd.z.signum()),
+                        _ => Vector3::new(
+                            p.x / (semi[0] * semi[0]),
+                            p.y / (semi[1] * semi[1]),
+                            p.z / (semi[2] * semi[2]),
+                        )
+                        .normalize(),
+                    };
+                    consider(t, n);
                 }
             }
         }
@@ -235,10 +351,27 @@ impl Placed {
 
     /// Whether the map-frame point (x, y) lies on the object's footprint.
     pub fn covers(&self, x: f64, y: f64) -> bool {
+        self.top_at(x, y).is_some()
+    }
+
+    /// The height of the object's top surface above the map-frame point (x, y), or `None` off
+    /// its footprint (flat tops give the kind's height; the curved glossy solids their surface).
+    pub fn top_at(&self, x: f64, y: f64) -> Option<f64> {
         let p = self.to_object(&Point3::new(x, y, 0.0));
+        let h = self.kind.height;
         match &self.kind.shape {
-            Shape::Boxes(boxes) => boxes.iter().any(|b| p.x >= b[0] && p.x <= b[1] && p.y >= b[2] && p.y <= b[3]),
-            Shape::Cylinder { radius } => p.x * p.x + p.y * p.y <= radius * radius,
+            Shape::Boxes(boxes) => {
+                boxes.iter().any(|b| p.x >= b[0] && p.x <= b[1] && p.y >= b[2] && p.y <= b[3]).then_some(h)
+            }
+            Shape::Cylinder { radius } => (p.x * p.x + p.y * p.y <= radius * radius).then_some(h),
+            Shape::Dome { radius, sphere_radius } => {
+                let r2 = p.x * p.x + p.y * p.y;
+                (r2 <= radius * radius).then(|| h - sphere_radius + (sphere_radius * sphere_radius - r2).sqrt())
+            }
+            Shape::HalfEllipsoid { semi } => {
+                let q = (p.x / semi[0]).powi(2) + (p.y / semi[1]).powi(2);
+                (q <= 1.0).then(|| semi[2] * (1.0 - q).sqrt())
+            }
         }
     }
 
@@ -264,11 +397,11 @@ impl Placed {
     }
 }
 
-/// The nearest entry of a ray into an axis-aligned box, and the entry face's normal z.
-fn slab(o: &Point3<f64>, d: &Vector3<f64>, xs: [f64; 2], ys: [f64; 2], zs: [f64; 2]) -> Option<(f64, f64)> {
+/// The nearest entry of a ray into an axis-aligned box, and the entry face's outward normal.
+fn slab(o: &Point3<f64>, d: &Vector3<f64>, xs: [f64; 2], ys: [f64; 2], zs: [f64; 2]) -> Option<(f64, Vector3<f64>)> {
     let mut t0 = f64::NEG_INFINITY;
     let mut t1 = f64::INFINITY;
-    let mut nz = 0.0;
+    let mut n = Vector3::zeros();
     for (axis, [lo, hi]) in [xs, ys, zs].into_iter().enumerate() {
         let (oa, da) = (o[axis], d[axis]);
         if da == 0.0 {
@@ -283,11 +416,90 @@ fn slab(o: &Point3<f64>, d: &Vector3<f64>, xs: [f64; 2], ys: [f64; 2], zs: [f64;
         }
         if a > t0 {
             t0 = a;
-            nz = if axis == 2 { -da.signum() } else { 0.0 };
+            n = Vector3::zeros();
+            n[axis] = -da.signum();
         }
         t1 = t1.min(b);
     }
-    (t0 <= t1 && t0 > 1e-9).then_some((t0, nz))
+    (t0 <= t1 && t0 > 1e-9).then_some((t0, n))
+}
+
+/// The ray-parameter interval inside the infinite vertical cylinder x² + y² ≤ r² (`None` when
+/// the ray misses it).
+fn vertical_cylinder_span(o: &Point3<f64>, d: &Vector3<f64>, r: f64) -> Option<[f64; 2]> {
+    let a = d.x * d.x + d.y * d.y;
+    let c = o.x * o.x + o.y * o.y - r * r;
+    if a == 0.0 {
+        return (c <= 0.0).then_some([f64::NEG_INFINITY, f64::INFINITY]);
+    }
+    let b = 2.0 * (o.x * d.x + o.y * d.y);
+    let disc = b * b - 4.0 * a * c;
+    (disc >= 0.0).then(|| [(-b - disc.sqrt()) / (2.0 * a), (-b + disc.sqrt()) / (2.0 * a)])
+}
+
+/// The ray-parameter interval inside the slab z0 ≤ z ≤ z1.
+fn z_span(o: &Point3<f64>, d: &Vector3<f64>, z0: f64, z1: f64) -> Option<[f64; 2]> {
+    if d.z == 0.0 {
+        return (z0..=z1).contains(&o.z).then_some([f64::NEG_INFINITY, f64::INFINITY]);
+    }
+    let (a, b) = ((z0 - o.z) / d.z, (z1 - o.z) / d.z);
+    Some([a.min(b), a.max(b)])
+}
+
+/// The ray-parameter interval inside the axis-aligned ellipsoid with this centre and these
+/// semi-axes (a sphere when they are equal), solved as a unit sphere in scaled coordinates.
+fn ellipsoid_span(o: &Point3<f64>, d: &Vector3<f64>, centre: Vector3<f64>, semi: [f64; 3]) -> Option<[f64; 2]> {
+    let q = (o.coords - centre).component_div(&Vector3::from(semi));
+    let e = d.component_div(&Vector3::from(semi));
+    let a = e.norm_squared();
+    if a == 0.0 {
+        return None;
+    }
+    let b = 2.0 * q.dot(&e);
+    let c = q.norm_squared() - 1.0;
+    let disc = b * b - 4.0 * a * c;
+    (disc >= 0.0).then(|| [(-b - disc.sqrt()) / (2.0 * a), (-b + disc.sqrt()) / (2.0 * a)])
+}
+
+/// The entry of a ray into the intersection of convex parts given by their intervals: the
+/// latest entry, if it is in front and before the earliest exit, and which part it belongs to.
+fn convex_entry(parts: &[Option<[f64; 2]>]) -> Option<(f64, usize)> {
+    let (mut t0, mut t1, mut which) = (f64::NEG_INFINITY, f64::INFINITY, 0);
+    for (k, part) in parts.iter().enumerate() {
+        let [a, b] = (*part)?;
+        if a > t0 {
+            t0 = a;
+            which = k;
+        }
+        t1 = t1.min(b);
+    }
+    (t0 <= t1 && t0 > 1e-9).then_some((t0, which))
+}
+
+/// The first surface along a ray: ray parameter, albedo, map-frame unit normal and k_s.
+struct Hit {
+    t: f64,
+    albedo: [f64; 3],
+    normal: Vector3<f64>,
+    specular: f64,
+}
+
+/// The light panel of §17.4: the rectangle at Z = 1.2 m (map frame) centred over the origin,
+/// 0.2 m along x by 0.6 m along y, of radiance 400.
+const PANEL_Z: f64 = 1.2;
+const PANEL_HALF: [f64; 2] = [0.1, 0.3];
+const PANEL_RADIANCE: f64 = 400.0;
+
+/// Whether the mirror image of the ray direction `d` about the unit normal `n` at `p` reaches
+/// the panel. The panel is never shadowed (the renderer casts no shadows, §17.4).
+fn mirror_hits_panel(p: &Point3<f64>, d: &Vector3<f64>, n: &Vector3<f64>) -> bool {
+    let r = d - n * (2.0 * d.dot(n));
+    if r.z <= 0.0 {
+        return false;
+    }
+    let t = (PANEL_Z - p.z) / r.z;
+    let q = p + r * t;
+    q.x.abs() <= PANEL_HALF[0] && q.y.abs() <= PANEL_HALF[1]
 }
 
 /// Sub-samples per pixel side.
@@ -349,31 +561,34 @@ pub fn gripper_mask(cam: &CameraModel) -> Result<Mask> {
 }
 
 impl SceneSpec {
-    /// A preset: `flat` (the table alone), `calib` (the same, the calibration target), a single
-    /// object's name (that object at the origin), or `objects10` (all ten, seeded apart).
-    /// A box of `size` (x, y, height) standing on the table, or a cylinder of diameter size x.
+    /// A matte box of `size` (x, y, height) standing on the table, or a cylinder of diameter
+    /// size x.
     pub fn custom_object(name: &str, size: [f64; 3], cylinder: bool, rgb: [f64; 3], textured: bool) -> ObjectKind {
         let shape = if cylinder { Shape::Cylinder { radius: size[0] / 2.0 } } else { centred_box(size[0], size[1]) };
-        ObjectKind { name: name.into(), shape, height: size[2], rgb, textured }
+        ObjectKind { name: name.into(), shape, height: size[2], rgb, textured, specular: 0.0 }
     }
 
+    /// A preset: `flat` (the table alone), `calib` (the same, the calibration target), a single
+    /// object's name (that object at the origin), `objects10` (all ten, seeded apart) or
+    /// `glossy` (the tile, dome and spoon at fixed poses near the origin, §17.3).
     pub fn preset(name: &str, seed: u64) -> Result<SceneSpec> {
         let table = Table::MagicPaper;
         match name {
             "flat" | "calib" => Ok(SceneSpec { table, objects: vec![], seed }),
             "objects10" => Ok(SceneSpec { table, objects: scatter(&object_kinds(), seed), seed }),
+            "glossy" => Ok(SceneSpec { table, objects: glossy_placement(), seed }),
             other => match object_kind(other) {
                 Some(kind) => Ok(SceneSpec { table, objects: vec![Placed { kind, x: 0.0, y: 0.0, theta: 0.0 }], seed }),
                 None => Err(VisionError::InvalidArgument(format!(
-                    "unknown scene `{other}` (presets: flat, calib, objects10, or an object name)"
+                    "unknown scene `{other}` (presets: flat, calib, objects10, glossy, or an object name)"
                 ))),
             },
         }
     }
 
-    /// The nearest surface along a map-frame ray: (t, albedo, normal z), the table at Z = 0.
-    fn trace(&self, o: &Point3<f64>, d: &Vector3<f64>) -> Option<(f64, [f64; 3], f64)> {
-        let mut best: Option<(f64, [f64; 3], f64)> = None;
+    /// The nearest surface along a map-frame ray, the table at Z = 0.
+    fn trace(&self, o: &Point3<f64>, d: &Vector3<f64>) -> Option<Hit> {
+        let mut best: Option<Hit> = None;
         if d.z < 0.0 && o.z > 0.0 {
             let t = -o.z / d.z;
             let p = o + d * t;
@@ -384,22 +599,36 @@ impl SceneSpec {
                     stripes.iter().find(|(x, w, _)| (p.x - x).abs() <= w / 2.0).map_or(*rgb, |(_, _, c)| *c)
                 }
             };
-            best = Some((t, albedo, 1.0));
+            best = Some(Hit { t, albedo, normal: Vector3::z(), specular: 0.0 });
         }
         for obj in &self.objects {
-            if let Some((t, q, nz)) = obj.intersect(o, d) {
-                if best.as_ref().is_none_or(|b| t < b.0) {
-                    best = Some((t, obj.albedo(&q, nz), nz));
+            if obj.missed(o, d) {
+                continue;
+            }
+            if let Some((t, q, n)) = obj.intersect(o, d) {
+                if best.as_ref().is_none_or(|b| t < b.t) {
+                    let normal = obj.dir_from_object(&n);
+                    best = Some(Hit { t, albedo: obj.albedo(&q, n.z), normal, specular: obj.kind.specular });
                 }
             }
         }
         best
     }
 
-    /// The radiance seen along a ray (light from straight above, no shadows).
+    /// The radiance seen along a ray (light from straight above, no shadows), plus k_s times the
+    /// panel's radiance where a glossy surface mirrors the panel (§17.4).
     fn radiance(&self, o: &Point3<f64>, d: &Vector3<f64>) -> [f64; 3] {
         match self.trace(o, d) {
-            Some((_, albedo, nz)) => albedo.map(|a| a * (0.35 + 0.65 * nz.max(0.0))),
+            Some(hit) => {
+                let lit = hit.albedo.map(|a| a * (0.35 + 0.65 * hit.normal.z.max(0.0)));
+                // Matte surfaces skip the mirror ray altogether, so their radiance is exactly
+                // what it was before glossy objects existed.
+                if hit.specular > 0.0 && mirror_hits_panel(&(o + d * hit.t), d, &hit.normal) {
+                    lit.map(|l| l + hit.specular * PANEL_RADIANCE)
+                } else {
+                    lit
+                }
+            }
             None => [0.0; 3],
         }
     }
@@ -414,6 +643,12 @@ impl SceneSpec {
         // The reconstruction's own pixel → ray map (§3.2), built once per frame.
         let rays = RayGeometry::new(cam, t_mc);
         let origin = rays.origin;
+        // â and b̂ of every sub-sample column and row, each computed as the pixel loop would.
+        let at = |p: usize, k: u32| p as f64 + (f64::from(k) + 0.5) / f64::from(s) - 0.5;
+        let ahat: Vec<Vec<f64>> =
+            (0..s).map(|sx| (0..w).map(|u| cam.undistort(0, at(u, sx) - cam.principal[0])).collect()).collect();
+        let bhat: Vec<Vec<f64>> =
+            (0..s).map(|sy| (0..h).map(|v| cam.undistort(1, at(v, sy) - cam.principal[1])).collect()).collect();
         let mut rgb = vec![0u8; w * h * 3];
         rgb.par_chunks_mut(w * 3).enumerate().for_each(|(v, row)| {
             for u in 0..w {
@@ -426,14 +661,9 @@ impl SceneSpec {
                     continue;
                 }
                 let mut sum = [0.0; 3];
-                for sy in 0..s {
-                    for sx in 0..s {
-                        let uu = u as f64 + (f64::from(sx) + 0.5) / f64::from(s) - 0.5;
-                        let vv = v as f64 + (f64::from(sy) + 0.5) / f64::from(s) - 0.5;
-                        let d = rays.direction(
-                            cam.undistort(0, uu - cam.principal[0]),
-                            cam.undistort(1, vv - cam.principal[1]),
-                        );
+                for b in &bhat {
+                    for a in &ahat {
+                        let d = rays.direction(a[u], b[v]);
                         let r = self.radiance(&origin, &d);
                         for c in 0..3 {
                             sum[c] += r[c];
@@ -451,7 +681,7 @@ impl SceneSpec {
 
     /// The top-most surface height at a map point (0 on the bare table).
     pub fn height_at(&self, x: f64, y: f64) -> f64 {
-        self.objects.iter().filter(|o| o.covers(x, y)).map(|o| o.kind.height).fold(0.0, f64::max)
+        self.objects.iter().filter_map(|o| o.top_at(x, y)).fold(0.0, f64::max)
     }
 
     /// Scans the scene along `scan` with `cam` (§17.5) and returns the stream (with the gripper
@@ -463,6 +693,28 @@ impl SceneSpec {
         quality: Quality,
         grid: &GridSpec,
     ) -> Result<(Stream, GroundTruth)> {
+        let (stream, truth, _) = self.scan_with(cam, scan, quality, grid, &ScanOptions::default())?;
+        Ok((stream, truth))
+    }
+
+    /// [`SceneSpec::scan`] with §17.5's `frame_perturbation`: each frame's annotated camera pose
+    /// (and its EE pose, kept consistent through the hand offset) gets an independent error on
+    /// top of the encoder noise, seeded by the scene's seed. `None` is exactly `scan`. Also
+    /// returns the true camera pose of every frame (map frame), which the images were rendered
+    /// at, so that pose estimation can be scored.
+    pub fn scan_with(
+        &self,
+        cam: &CameraModel,
+        scan: &ScanSpec,
+        quality: Quality,
+        grid: &GridSpec,
+        options: &ScanOptions,
+    ) -> Result<(Stream, GroundTruth, Vec<Iso3>)> {
+        let perturbation = options.perturbation;
+        let turn = Iso3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), options.rotation),
+        );
         let path = scan.path(self.seed)?;
         let n = path.len();
         let duration = (n.max(1) - 1) as f64 / 30.0;
@@ -471,7 +723,7 @@ impl SceneSpec {
         let true_at = |t: f64| -> Iso3 {
             let fraction = if duration > 0.0 { ((t - 0.004) / duration).clamp(0.0, 1.0) } else { 0.0 };
             let [x, y] = scan.position_at(fraction, &path);
-            ee_pose(x, y)
+            turn * ee_pose(x, y)
         };
         // Recorded samples every 0.01 s over the scan ± 0.05 s, with encoder noise.
         let mut samples = vec![];
@@ -497,11 +749,48 @@ impl SceneSpec {
             let Some(recorded) = interpolate_pose(&samples, t, 0.1) else {
                 return Err(VisionError::InvalidArgument(format!("frame {f} at {t} s has no pose samples around it")));
             };
-            stream.push(Frame::from_ee_pose(cam, t, recorded, &image.rgb))?;
+            let mut frame = Frame::from_ee_pose(cam, t, recorded, &image.rgb);
+            if let Some(p) = perturbation {
+                frame.pose = p.apply(self.seed, f as u64, &frame.pose);
+                frame.ee_pose = Some(frame.pose * cam.hand_offset.inverse());
+            }
+            stream.push(frame)?;
         }
         let mut truth = GroundTruth::at_grid(self, grid);
         truth.count_visibility(self, cam, &true_cameras);
-        Ok((stream, truth))
+        Ok((stream, truth, true_cameras))
+    }
+}
+
+/// How a synthetic scan departs from §17.5's plain path.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ScanOptions {
+    /// Per-frame errors of the annotated poses (T8).
+    pub perturbation: Option<FramePerturbation>,
+    /// The whole scan (path and camera yaw) turned by this angle (radians) about the vertical
+    /// through the origin: the same scene seen from other viewpoints (T6b's rotated re-scan).
+    pub rotation: f64,
+}
+
+/// §17.5's `frame_perturbation`: independent per-frame errors of the annotated camera poses,
+/// the base shake that encoders miss and that pose re-estimation (§15, T8) must undo.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FramePerturbation {
+    /// Standard deviation (m) of the error along each of map x and y.
+    pub xy: f64,
+    /// Standard deviation (rad) of the yaw error about the vertical through the camera centre.
+    pub yaw: f64,
+}
+
+impl FramePerturbation {
+    /// Frame `frame`'s perturbed camera pose: a draw of N(0, xy²) on x and y and N(0, yaw²) on
+    /// yaw, a pure function of (seed, frame). The yaw turns the camera about the vertical through
+    /// its own centre, so it leaves the centre where the translation error put it.
+    pub fn apply(&self, seed: u64, frame: u64, pose: &Iso3) -> Iso3 {
+        let z = |axis: u64| normal(&[seed, tag::FRAME_PERTURBATION, frame, axis]);
+        let shift = Vector3::new(self.xy * z(0), self.xy * z(1), 0.0);
+        let yaw = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.yaw * z(2));
+        Iso3::from_parts(Translation3::from(pose.translation.vector + shift), yaw * pose.rotation)
     }
 }
 
@@ -593,7 +882,8 @@ pub fn ee_pose(x: f64, y: f64) -> Iso3 {
 /// Seeded non-overlapping poses for `kinds` within ±0.1 m (footprints ≥ 1.5 cm apart).
 fn scatter(kinds: &[ObjectKind], seed: u64) -> Vec<Placed> {
     let radius = |k: &ObjectKind| match &k.shape {
-        Shape::Cylinder { radius } => *radius,
+        Shape::Cylinder { radius } | Shape::Dome { radius, .. } => *radius,
+        Shape::HalfEllipsoid { semi } => semi[0].max(semi[1]),
         Shape::Boxes(b) => {
             b.iter().map(|b| b[0].abs().max(b[1].abs()).hypot(b[2].abs().max(b[3].abs()))).fold(0.0, f64::max)
         }
@@ -611,6 +901,19 @@ fn scatter(kinds: &[ObjectKind], seed: u64) -> Vec<Placed> {
         }
     }
     placed
+}
+
+/// The fixed poses of preset `glossy`: the tile, dome and spoon apart from one another and
+/// within ±0.11 m of the origin, where even a short CI spiral sees them from many directions.
+fn glossy_placement() -> Vec<Placed> {
+    let poses = [("tile", -0.05, 0.04, 0.3), ("dome", 0.05, 0.03, 0.0), ("spoon", 0.0, -0.05, 0.4)];
+    glossy_kinds()
+        .into_iter()
+        .filter_map(|kind| {
+            let &(_, x, y, theta) = poses.iter().find(|p| p.0 == kind.name)?;
+            Some(Placed { kind, x, y, theta })
+        })
+        .collect()
 }
 
 /// A scan path (§17.5).
@@ -708,7 +1011,8 @@ fn along(corners: &[[f64; 2]], mut s: f64) -> [f64; 2] {
 }
 
 /// Per-cell truth of a scene on a grid (§17.6): the top-most surface's height, the footprint
-/// label (0 table, k object k) and the albedo (mean over 4 × 4 sub-samples), plus the objects.
+/// label (0 table, k object k) and the albedo (mean over 4 × 4 sub-samples), plus the objects;
+/// once a scan's cameras are counted, the visibility and the specular fraction.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GroundTruth {
     pub grid: GridSpec,
@@ -720,6 +1024,10 @@ pub struct GroundTruth {
     /// Per cell, the frames that saw its top-most surface point: inside the image, outside the
     /// gripper, unoccluded (empty until counted).
     pub visibility: Vec<u32>,
+    /// Per cell, the fraction of the frames that saw its top-most surface point whose mirror ray
+    /// there (the ray from the camera reflected about the surface normal) reaches the panel of
+    /// §17.4; 0 on matte surfaces and on cells no frame saw (empty until counted).
+    pub specular: Vec<f32>,
 }
 
 impl GroundTruth {
@@ -736,8 +1044,8 @@ impl GroundTruth {
                 let p = grid.anchor * Point3::new(x, y, 0.0);
                 let mut top = (0.0, 0u16);
                 for (o, obj) in scene.objects.iter().enumerate() {
-                    if obj.covers(p.x, p.y) && obj.kind.height > top.0 {
-                        top = (obj.kind.height, o as u16 + 1);
+                    if let Some(h) = obj.top_at(p.x, p.y).filter(|h| *h > top.0) {
+                        top = (h, o as u16 + 1);
                     }
                 }
                 height[k] = top.0 as f32;
@@ -750,9 +1058,9 @@ impl GroundTruth {
                             p.y + (f64::from(sy) + 0.5) / 4.0 * grid.cell - grid.cell / 2.0,
                             10.0,
                         );
-                        if let Some((_, a, _)) = scene.trace(&q, &down) {
-                            for c in 0..3 {
-                                sum[c] += a[c];
+                        if let Some(hit) = scene.trace(&q, &down) {
+                            for (s, a) in sum.iter_mut().zip(hit.albedo) {
+                                *s += a;
                             }
                         }
                     }
@@ -762,37 +1070,50 @@ impl GroundTruth {
         }
         let objects =
             scene.objects.iter().map(|o| (o.kind.name.to_string(), o.x, o.y, o.theta, o.kind.height)).collect();
-        GroundTruth { grid: grid.clone(), height, label, albedo, objects, visibility: vec![] }
+        GroundTruth { grid: grid.clone(), height, label, albedo, objects, visibility: vec![], specular: vec![] }
     }
 
-    /// Counts, per cell, the camera poses (map frame) that see its top-most surface point.
+    /// Counts, per cell, the camera poses (map frame) that see its top-most surface point, and
+    /// the fraction of those whose mirror ray there reaches the panel (§17.6).
     pub fn count_visibility(&mut self, scene: &SceneSpec, cam: &CameraModel, cameras: &[Iso3]) {
         let grid = &self.grid;
         let heights = &self.height;
-        self.visibility = (0..grid.cells())
+        let down = Vector3::new(0.0, 0.0, -1.0);
+        let (visibility, specular): (Vec<u32>, Vec<f32>) = (0..grid.cells())
             .into_par_iter()
             .map(|k| {
                 let (x, y) = grid.cell_centre(k as u32 % grid.nx, k as u32 / grid.nx);
                 let p = grid.anchor * Point3::new(x, y, f64::from(heights[k]));
-                cameras
-                    .iter()
-                    .filter(|t| {
-                        let pc = t.inverse() * p;
-                        let Some([u, v]) = cam.project(&pc.coords) else { return false };
-                        let inside =
-                            u >= -0.5 && v >= -0.5 && u < f64::from(cam.width) - 0.5 && v < f64::from(cam.height) - 0.5;
-                        if !inside || under_gripper(cam, u, v) {
-                            return false;
-                        }
-                        let o = Point3::from(t.translation.vector);
-                        let d = p - o;
-                        let dist = d.norm();
-                        // Unoccluded: the first surface along the ray is the point itself.
-                        scene.trace(&o, &(d / dist)).is_some_and(|(tt, _, _)| tt >= dist - 1e-6)
-                    })
-                    .count() as u32
+                // The surface at the cell centre, seen from straight above (as the albedo is):
+                // its normal and k_s decide the mirror rays.
+                let top = scene.trace(&Point3::new(p.x, p.y, 10.0), &down).filter(|hit| hit.specular > 0.0);
+                let (mut seen, mut mirrored) = (0u32, 0u32);
+                for t in cameras {
+                    let pc = t.inverse() * p;
+                    let Some([u, v]) = cam.project(&pc.coords) else { continue };
+                    let inside =
+                        u >= -0.5 && v >= -0.5 && u < f64::from(cam.width) - 0.5 && v < f64::from(cam.height) - 0.5;
+                    if !inside || under_gripper(cam, u, v) {
+                        continue;
+                    }
+                    let o = Point3::from(t.translation.vector);
+                    let d = p - o;
+                    let dist = d.norm();
+                    // Unoccluded: the first surface along the ray is the point itself.
+                    if !scene.trace(&o, &(d / dist)).is_some_and(|hit| hit.t >= dist - 1e-6) {
+                        continue;
+                    }
+                    seen += 1;
+                    if top.as_ref().is_some_and(|hit| mirror_hits_panel(&p, &(d / dist), &hit.normal)) {
+                        mirrored += 1;
+                    }
+                }
+                let fraction = if seen > 0 { mirrored as f32 / seen as f32 } else { 0.0 };
+                (seen, fraction)
             })
-            .collect();
+            .unzip();
+        self.visibility = visibility;
+        self.specular = specular;
     }
 
     /// Writes `truth/truth.json` (grid, objects, layer names) and `truth/layers.bin`
@@ -806,6 +1127,12 @@ impl GroundTruth {
         let mut layers = vec!["albedo_r", "albedo_g", "albedo_b", "height", "label"];
         if !self.visibility.is_empty() {
             layers.push("visibility");
+        }
+        // A matte scene's all-zero specular layer is left out, so its truth keeps the layers it
+        // had before glossy surfaces existed; readers take a missing layer as 0.
+        let specular = self.specular.iter().any(|s| *s != 0.0);
+        if specular {
+            layers.push("specular");
         }
         let index = serde_json::json!({
             "grid": { "cell": self.grid.cell, "nx": self.grid.nx, "ny": self.grid.ny,
@@ -822,6 +1149,9 @@ impl GroundTruth {
         bytes.extend(self.height.iter().flat_map(|h| h.to_le_bytes()));
         bytes.extend(self.label.iter().flat_map(|l| f32::from(*l).to_le_bytes()));
         bytes.extend(self.visibility.iter().flat_map(|v| (*v as f32).to_le_bytes()));
+        if specular {
+            bytes.extend(self.specular.iter().flat_map(|s| s.to_le_bytes()));
+        }
         std::fs::write(t.join("layers.bin"), bytes).map_err(io)
     }
 }

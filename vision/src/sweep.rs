@@ -4,7 +4,7 @@
 use crate::camera::FocalSurface;
 use crate::error::{finite, Result, VisionError};
 use crate::grid::{CellStats, GridSpec, StatsMap, Sums, SumsMap};
-use crate::render::{render, Progress, RenderReport, RenderSettings};
+use crate::render::{render_with, NoProgress, Progress, RayPlan, RenderReport, RenderSettings};
 use crate::stream::Stream;
 
 /// At most this many planes in one sweep.
@@ -92,6 +92,45 @@ impl Default for DepthSettings {
     }
 }
 
+/// The ML cost of every cell of one plane's statistics (§8.2): the sum over the patch and the
+/// channels of var (or ln var); ∞ where the cell or any in-map patch cell has n < n_min.
+pub fn plane_costs(grid: &GridSpec, s: &DepthSettings, stats: &[CellStats]) -> Vec<f64> {
+    let (nx, ny) = (i64::from(grid.nx), i64::from(grid.ny));
+    let r = i64::from(s.patch_half_width);
+    let mut costs = vec![f64::INFINITY; stats.len()];
+    for j in 0..ny {
+        for i in 0..nx {
+            let k = (i + nx * j) as usize;
+            if stats[k].n < s.min_count {
+                continue;
+            }
+            let mut cost = 0.0;
+            let mut dense = true;
+            'patch: for dj in -r..=r {
+                for di in -r..=r {
+                    let (pi, pj) = (i + di, j + dj);
+                    if pi < 0 || pj < 0 || pi >= nx || pj >= ny {
+                        continue;
+                    }
+                    let p = &stats[(pi + nx * pj) as usize];
+                    if p.n < s.min_count {
+                        dense = false;
+                        break 'patch;
+                    }
+                    cost += match s.rule {
+                        DepthRule::VarianceSum => p.var.iter().sum::<f64>(),
+                        DepthRule::LogVariance => p.var.iter().map(|v| v.ln()).sum::<f64>(),
+                    };
+                }
+            }
+            if dense {
+                costs[k] = cost;
+            }
+        }
+    }
+    costs
+}
+
 /// The running registers of a sweep, one entry per cell.
 #[derive(Clone, Debug)]
 pub struct DepthRegisters {
@@ -149,72 +188,47 @@ impl DepthRegisters {
         self.planes.push(h);
         let s = self.settings;
         let stats: Vec<CellStats> = map.sums.iter().map(|c| CellStats::from_sums(c, s.sigma2_min)).collect();
-        let (nx, ny) = (self.grid.nx as i64, self.grid.ny as i64);
-        let r = i64::from(s.patch_half_width);
-        for j in 0..ny {
-            for i in 0..nx {
-                let k = (i + nx * j) as usize;
-                let cell = &stats[k];
-                if cell.n < s.min_count {
-                    continue;
-                }
-                // The patch cost; every in-map patch cell must be dense enough.
-                let mut cost = 0.0;
-                let mut dense = true;
-                'patch: for dj in -r..=r {
-                    for di in -r..=r {
-                        let (pi, pj) = (i + di, j + dj);
-                        if pi < 0 || pj < 0 || pi >= nx || pj >= ny {
-                            continue;
-                        }
-                        let p = &stats[(pi + nx * pj) as usize];
-                        if p.n < s.min_count {
-                            dense = false;
-                            break 'patch;
-                        }
-                        cost += match s.rule {
-                            DepthRule::VarianceSum => p.var.iter().sum::<f64>(),
-                            DepthRule::LogVariance => p.var.iter().map(|v| v.ln()).sum::<f64>(),
-                        };
-                    }
-                }
-                if !dense {
-                    continue;
-                }
-                // Ties keep the lower plane: only a strictly smaller cost replaces it.
-                if cost < self.best_cost[k] {
-                    self.best_cost[k] = cost;
-                    self.best_sums[k] = map.sums[k];
-                    self.best_height[k] = h;
-                }
-                let log_w = match s.weight {
-                    MarginalWeight::Probability { gamma } => {
-                        -0.5 * gamma * cell.var.iter().map(|v| v.ln()).sum::<f64>()
-                    }
-                    MarginalWeight::Ein => -0.5 * cell.var.iter().sum::<f64>().max(1.0).ln(),
-                };
-                if log_w > self.shift[k] {
-                    let scale = (self.shift[k] - log_w).exp();
-                    self.shift[k] = log_w;
-                    self.w[k] *= scale;
-                    self.wh[k] *= scale;
-                    for c in 0..3 {
-                        self.wmean[k][c] *= scale;
-                        self.wsecond[k][c] *= scale;
-                    }
-                }
-                let w = (log_w - self.shift[k]).exp();
-                self.w[k] += w;
-                self.wh[k] += w * h;
-                for c in 0..3 {
-                    self.wmean[k][c] += w * cell.mean[c];
-                    self.wsecond[k][c] += w * (cell.var[c] + cell.mean[c] * cell.mean[c]);
-                }
-                self.n_sum[k] += cell.n;
-                self.eligible[k] += 1;
+        let costs = plane_costs(&self.grid, &s, &stats);
+        for (k, (cell, &cost)) in stats.iter().zip(&costs).enumerate() {
+            if !cost.is_finite() {
+                continue;
             }
+            // Ties keep the lower plane: only a strictly smaller cost replaces it.
+            if cost < self.best_cost[k] {
+                self.best_cost[k] = cost;
+                self.best_sums[k] = map.sums[k];
+                self.best_height[k] = h;
+            }
+            let log_w = match s.weight {
+                MarginalWeight::Probability { gamma } => -0.5 * gamma * cell.var.iter().map(|v| v.ln()).sum::<f64>(),
+                MarginalWeight::Ein => -0.5 * cell.var.iter().sum::<f64>().max(1.0).ln(),
+            };
+            if log_w > self.shift[k] {
+                let scale = (self.shift[k] - log_w).exp();
+                self.shift[k] = log_w;
+                self.w[k] *= scale;
+                self.wh[k] *= scale;
+                for c in 0..3 {
+                    self.wmean[k][c] *= scale;
+                    self.wsecond[k][c] *= scale;
+                }
+            }
+            let w = (log_w - self.shift[k]).exp();
+            self.w[k] += w;
+            self.wh[k] += w * h;
+            for c in 0..3 {
+                self.wmean[k][c] += w * cell.mean[c];
+                self.wsecond[k][c] += w * (cell.var[c] + cell.mean[c] * cell.mean[c]);
+            }
+            self.n_sum[k] += cell.n;
+            self.eligible[k] += 1;
         }
         Ok(())
+    }
+
+    /// The ML cost of each cell's winning plane (∞ where none was eligible).
+    pub fn ml_cost(&self) -> &[f64] {
+        &self.best_cost
     }
 
     /// The maximum-likelihood map: each cell the winning plane's exact sums, height its plane
@@ -270,6 +284,8 @@ pub struct SweepResult {
     pub marginal: StatsMap,
     pub reports: Vec<RenderReport>,
     pub stack: Option<Vec<SumsMap>>,
+    /// The ML cost of each cell's winning plane (∞ where none was eligible).
+    pub ml_cost: Vec<f64>,
 }
 
 /// Renders each plane of `heights` (ascending) and folds it into the depth registers.
@@ -289,10 +305,12 @@ pub fn sweep(
     let mut reports = vec![];
     let mut stack = keep_stack.then(Vec::new);
     // In frame-planes: each plane advances by the frames it selects.
-    let frames = crate::render::select_frames(stream.len(), render_settings.stride, render_settings.cap).len() as u64;
+    let plan = RayPlan::new(stream, grid, render_settings)?;
+    let frames = plan.selected.len() as u64;
     progress.start("sweep", frames * heights.len() as u64);
     for &h in heights {
-        let (map, report) = render(stream, grid, FocalSurface::Height(h), render_settings, &crate::render::NoProgress)?;
+        let mut map = SumsMap::new(grid.clone());
+        let report = render_with(&mut map, &plan, stream, FocalSurface::Height(h), &NoProgress, &|_, _| true)?;
         registers.fold(h, &map)?;
         reports.push(report);
         if let Some(s) = stack.as_mut() {
@@ -301,7 +319,14 @@ pub fn sweep(
         progress.advance(frames);
     }
     progress.finish();
-    Ok(SweepResult { planes: heights.to_vec(), ml: registers.ml(), marginal: registers.marginal(), reports, stack })
+    Ok(SweepResult {
+        planes: heights.to_vec(),
+        ml: registers.ml(),
+        marginal: registers.marginal(),
+        reports,
+        stack,
+        ml_cost: registers.ml_cost().to_vec(),
+    })
 }
 
 #[cfg(test)]

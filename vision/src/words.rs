@@ -3,17 +3,21 @@
 //! sweep). This is the only module that knows the VM. Words check every argument before they
 //! change anything; a `VisionError` becomes "`word`: message".
 
-use crate::calib::{grid_search, Param};
+use crate::calib::{calibrate, chroma_sharpness, set_param, Param};
 use crate::camera::{CameraModel, FocalSurface};
 use crate::discrepancy::{discrepancy, resample, Discrepancy, DiscrepancyMode, DiscrepancySettings};
 use crate::error::VisionError;
 use crate::grid::{CellStats, GridSpec, MapFile, ModelExtras, StatsMap, SumsMap, DEFAULT_MEMORY_LIMIT};
 use crate::image_out::{
-    counts_image, density_image, depth_image, depth_raw_image, mean_image, save_png, variance_image,
+    counts_image, density_image, depth_image, depth_raw_image, glare_mask_image, mean_image, save_png,
+    unobserved_image, variance_image,
 };
+use crate::labelling::{label_rays, LabelSettings};
 use crate::model::{
-    capture, compose, localize, score as model_score, wrap, Located, ModelSettings, ObjectModel, PlacedModel,
+    capture, classify, compose, localize, score as model_score, wrap, Located, ModelSettings, ObjectModel, PlacedModel,
 };
+use crate::poses::{refine_poses, reset_poses, RefineSettings};
+use crate::reflection::{suppress_reflections, SuppressionMode};
 use crate::render::{render, NoProgress, Progress, RenderReport, RenderSettings};
 use crate::scene::{Quality, ScanSpec, SceneSpec};
 use crate::stream::{CameraFeed, LoadOptions, RecordStats, Recorder, Stream};
@@ -79,6 +83,13 @@ pub struct VisionState {
     crop: [f64; 2],
     /// Where long renders and sweeps report (the CLI's progress bar).
     progress: Arc<dyn Progress + Send>,
+    /// Which rays reflection suppression keeps, and its last winner mask (§12).
+    glare_mode: SuppressionMode,
+    glare: Option<Vec<u8>>,
+    /// The last labelling's unobserved cells (§14).
+    unobserved: Option<Vec<bool>>,
+    /// The plane range of the last sweep, suppression or labelling (for the depth colormap).
+    depth_range: Option<(f64, f64)>,
 }
 
 impl VisionState {
@@ -113,6 +124,10 @@ impl VisionState {
             keep_stack: false,
             crop: [0.0, 0.0],
             progress: Arc::new(NoProgress),
+            glare_mode: SuppressionMode::default(),
+            glare: None,
+            unobserved: None,
+            depth_range: None,
         }
     }
 
@@ -188,6 +203,9 @@ impl VisionState {
         self.observed = Observed::Sums(SumsMap::new(self.grid.clone()));
         self.sweep = None;
         self.report = None;
+        self.glare = None;
+        self.unobserved = None;
+        self.depth_range = None;
         self.predicted = None;
         self.discrepancy = None;
     }
@@ -454,7 +472,93 @@ fn focus_sweep(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
     warnings.dedup();
     warn(ctx, &warnings);
     ctx.push_int(hs.len() as i64);
+    s.depth_range = range_of(&hs);
     s.sweep = Some(r);
+    Ok(())
+}
+
+/// The first and last plane.
+fn range_of(hs: &[f64]) -> Option<(f64, f64)> {
+    Some((*hs.first()?, *hs.last()?))
+}
+
+/// The three numbers of a plane list ( hLow hHigh dh ), checked, not yet popped.
+fn plane_args(ctx: &Ctx) -> Result<Vec<f64>, RuntimeError> {
+    let [lo, hi, dh] = ctx.check(3, "three numbers", |a| Some([a[0].as_f64()?, a[1].as_f64()?, a[2].as_f64()?]))?;
+    planes(lo, hi, dh).map_err(|e| fail(ctx, e))
+}
+
+fn suppress_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let hs = plane_args(ctx)?;
+    let r = suppress_reflections(&s.stream, &s.grid, &hs, &s.render, s.depth, s.glare_mode, &*s.progress)
+        .map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(3);
+    ctx.push_int(r.second_pass_cells as i64);
+    s.observed = Observed::Sums(r.map);
+    s.glare = Some(r.winner);
+    s.depth_range = range_of(&hs);
+    s.sweep = Some(r.first);
+    Ok(())
+}
+
+fn set_glare_keep(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let mode = match str_arg(ctx)?.as_str() {
+        "dissimilar" => SuppressionMode::Dissimilar,
+        "similar" => SuppressionMode::Similar,
+        other => {
+            return Err(fail(
+                ctx,
+                VisionError::InvalidArgument(format!("the glare mode is \"dissimilar\" or \"similar\", not {other:?}")),
+            ))
+        }
+    };
+    ctx.drop_args(1);
+    s.glare_mode = mode;
+    Ok(())
+}
+
+fn save_glare_mask(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let path = file_arg(ctx, s)?;
+    let mask =
+        s.glare.as_ref().ok_or_else(|| ctx.error("no reflection suppression has run (use lf.suppressReflections)"))?;
+    save_png(&glare_mask_image(&s.grid, mask), &path).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(1);
+    Ok(())
+}
+
+fn save_unobserved(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let path = file_arg(ctx, s)?;
+    let mask = s.unobserved.as_ref().ok_or_else(|| ctx.error("no ray labelling has run (use lf.labelRays)"))?;
+    save_png(&unobserved_image(&s.grid, mask), &path).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(1);
+    Ok(())
+}
+
+fn label_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let hs = plane_args(ctx)?;
+    let settings = LabelSettings { memory_limit: s.config.memory_limit, ..LabelSettings::default() };
+    let r =
+        label_rays(&s.stream, &s.grid, &hs, &s.render, s.depth, settings, &*s.progress).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(3);
+    let first = r.restarts.into_iter().next().ok_or_else(|| ctx.error("labelling ran no restart"))?;
+    ctx.push_double(first.changed.last().copied().unwrap_or(0.0));
+    s.observed = Observed::Sums(first.map);
+    s.unobserved = Some(first.unobserved);
+    s.depth_range = range_of(&hs);
+    Ok(())
+}
+
+fn refine_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    let (h, sweeps) = ctx.check(2, "a number and an integer", |a| Some((a[0].as_f64()?, a[1].as_int()?)))?;
+    finite(ctx, "the plane height", h)?;
+    if !(0..=100).contains(&sweeps) {
+        return Err(fail(ctx, VisionError::InvalidArgument(format!("the sweep count {sweeps} is outside 0..=100"))));
+    }
+    let settings = RefineSettings { sweeps: sweeps as usize, ..RefineSettings::default() };
+    let r = refine_poses(&mut s.stream, &s.grid, h, &s.render, s.depth, settings, &*s.progress)
+        .map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(2);
+    ctx.push_double(r.rms_xy);
     Ok(())
 }
 
@@ -547,8 +651,8 @@ fn heights(ctx: &Ctx, s: &VisionState) -> Result<Vec<f32>, RuntimeError> {
 fn save_depth(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
     let path = file_arg(ctx, s)?;
     let h = heights(ctx, s)?;
-    let (lo, hi) = match &s.sweep {
-        Some(r) => (r.planes.first().copied().unwrap_or(0.0), r.planes.last().copied().unwrap_or(0.0)),
+    let (lo, hi) = match s.depth_range {
+        Some(range) => range,
         None => {
             let v = h.iter().find(|v| !v.is_nan()).map_or(0.0, |v| f64::from(*v));
             (v, v)
@@ -592,18 +696,10 @@ fn update_discrepancy(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeE
 /// The best placement of `models` (indices) in the scene as it stands.
 fn best_of(ctx: &Ctx, s: &VisionState, models: &[usize]) -> Result<Option<(usize, Located)>, RuntimeError> {
     let (observed, predicted, density) = scene_maps(ctx, s)?;
-    let settings = s.model_settings();
-    let mut best: Option<(usize, Located)> = None;
-    let mut order: Vec<usize> = models.to_vec();
-    order.sort_by(|a, b| s.models[*a].name.cmp(&s.models[*b].name));
-    for k in order {
-        let l =
-            localize(&s.models[k], &observed, &predicted, &density, &settings, &s.change).map_err(|e| fail(ctx, e))?;
-        if best.as_ref().is_none_or(|(_, b)| l.score > b.score) {
-            best = Some((k, l));
-        }
-    }
-    Ok(best)
+    let chosen: Vec<&ObjectModel> = models.iter().map(|&k| &s.models[k]).collect();
+    let best =
+        classify(&chosen, &observed, &predicted, &density, &s.model_settings(), &s.change).map_err(|e| fail(ctx, e))?;
+    Ok(best.map(|(i, l)| (models[i], l)))
 }
 
 /// Adds the best of `models` if its score is positive; recomposes and updates the discrepancy.
@@ -907,26 +1003,6 @@ fn class_stream_dir(ctx: &Ctx, s: &VisionState) -> Result<PathBuf, RuntimeError>
 }
 
 /// The §13 objective of a map: mean var_Cb + var_Cr over cells with at least 40 rays.
-fn chroma_sharpness(cells: &[CellStats]) -> f64 {
-    let (sum, n) = cells.iter().filter(|x| x.n >= 40).fold((0.0, 0u64), |(a, n), x| (a + x.var[1] + x.var[2], n + 1));
-    if n == 0 {
-        f64::INFINITY
-    } else {
-        sum / n as f64
-    }
-}
-
-fn set_param(cam: &mut CameraModel, p: Param, v: f64, crop: [f64; 2]) {
-    match p {
-        Param::MuX => cam.mu[0] = v,
-        Param::MuY => cam.mu[1] = v,
-        Param::KappaX => cam.kappa[0] = v,
-        Param::KappaY => cam.kappa[1] = v,
-        Param::CenterX => cam.principal[0] = v - crop[0],
-        Param::CenterY => cam.principal[1] = v - crop[1],
-    }
-}
-
 fn calibrate_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
     let (name, centre, step, steps) = ctx.check(4, "a string, two numbers and an integer", |a| match &a[0] {
         Value::Str(n) => Some((n.to_string(), a[1].as_f64()?, a[2].as_f64()?, a[3].as_int()?)),
@@ -947,23 +1023,19 @@ fn calibrate_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError
     if steps < 1 {
         return Err(fail(ctx, VisionError::InvalidArgument(format!("a search needs at least 1 step, not {steps}"))));
     }
-    let mut trial = s.stream.clone();
-    let (grid, settings, crop, sigma2) = (s.grid.clone(), s.render.clone(), s.crop, s.depth.sigma2_min);
-    let mut objective = |v: f64| {
-        let mut c = cam.clone();
-        set_param(&mut c, param, v, crop);
-        if c.validate().is_err() {
-            return f64::INFINITY;
-        }
-        trial.cameras.insert(c.id.clone(), c);
-        match render(&trial, &grid, FocalSurface::Height(0.0), &settings, &NoProgress) {
-            Ok((map, _)) => {
-                chroma_sharpness(&map.sums.iter().map(|x| CellStats::from_sums(x, sigma2)).collect::<Vec<_>>())
-            }
-            Err(_) => f64::INFINITY,
-        }
-    };
-    let (best, m) = grid_search(centre, step, steps as usize, &mut objective).map_err(|e| fail(ctx, e))?;
+    let (best, m) = calibrate(
+        &s.stream,
+        &cam,
+        param,
+        s.crop,
+        [centre, step],
+        steps as usize,
+        &s.grid,
+        &s.render,
+        s.depth.sigma2_min,
+    )
+    .map_err(|e| fail(ctx, e))?;
+    let crop = s.crop;
     s.update_camera(|c| set_param(c, param, best, crop)).map_err(|e| fail(ctx, e))?;
     ctx.drop_args(4);
     ctx.push_double(best);
@@ -1270,6 +1342,16 @@ const WORDS: &[VisionWord] = &[
     w("sceneRecalculateObservedMusAndSigmas", "( -- )", "no-op: statistics are computed on demand", |_, _| Ok(())),
     w("lf.render", "( h -- )", "clear the observed map and render the plane h metres above the table", render_plane),
     w("lf.renderReport", "( -- used skipped raysInMap )", "the last render's frames used and skipped, and rays on the map", render_report),
+    w("lf.suppressReflections", "( hLow hHigh dh -- nPass2 )", "reflection suppression (§12): a second sweep without the rays that look like the first map's highlights (or, in the similar mode, with only those); observed := the result; pushes the cells won by the second pass", suppress_word),
+    w("lf.setGlareKeep", "( \"dissimilar\"|\"similar\" -- )", "which rays reflection suppression keeps: dissimilar (the dissertation, default) or similar (Ein)", set_glare_keep),
+    w("lf.saveGlareMask", "( \"file.png\" -- )", "the last suppression's winners: grey 64 where the first pass won, 255 where the second did", save_glare_mask),
+    w("lf.labelRays", "( hLow hHigh dh -- changedFraction )", "ray labelling by hard EM over the planes (§14); observed := each cell's mode plane; pushes the last fraction of rays that changed label", label_word),
+    w("lf.saveUnobserved", "( \"file.png\" -- )", "the last labelling's unobserved cells: 255 where nothing terminates, else 0", save_unobserved),
+    w("lf.refinePoses", "( h sweeps -- rms )", "re-estimate each frame's in-plane pose against the plane at height h (§15); pushes the RMS translation offset in metres", refine_word),
+    w("lf.resetPoses", "( -- )", "put every refined frame back at its recorded pose", |_, s| {
+        reset_poses(&mut s.stream);
+        Ok(())
+    }),
     w("lf.sweep", "( hLow hHigh dh -- k )", "focus sweep over the planes hLow, hLow + dh, …, hHigh; computes ML and marginal depth; pushes the plane count", focus_sweep),
     w("lf.depthML", "( -- )", "observed := the last sweep's maximum-likelihood depth map", depth_ml),
     w("lf.depthMarginal", "( -- )", "observed := the last sweep's marginal depth map", depth_marginal),
@@ -1553,6 +1635,8 @@ const RECIPES: &str = "
 ( sceneComposePredictedMap sceneUpdateDiscrepancy )
 \"( -- ) compose the predicted map and compute the discrepancy\" \"tableUpdateMaps\" define
 ( 0 lf.render ) \"( -- ) render the table plane from the stream\" \"tableReconstructFromStream\" define
+( 0 0.12 0.01 lf.suppressReflections pop )
+\"( -- ) observed := the reflection-suppressed map of 0 … 0.12 by 1 cm\" \"tableReconstructGCAll\" define
 ( \"muX\" cameraMuX cameraMuX 0.0025 * 32 lf.calibrate pop pop
   \"muY\" cameraMuY cameraMuY 0.0025 * 32 lf.calibrate pop pop
   \"muX\" cameraMuX cameraMuX 0.0025 * 32 lf.calibrate pop pop )

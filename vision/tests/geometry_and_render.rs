@@ -3,6 +3,7 @@
 #![allow(clippy::unwrap_used)]
 
 use back_vision::camera::{CameraModel, FocalSurface, Iso3, RayGeometry};
+use back_vision::eval::uniform;
 use back_vision::grid::{GridSpec, DEFAULT_MEMORY_LIMIT};
 use back_vision::render::{render, render_into, CellMap, NoProgress, RenderSettings};
 use back_vision::stream::{Frame, Mask, Stream};
@@ -93,75 +94,19 @@ fn height_and_camera_depth_agree_for_a_straight_down_camera() {
     }
 }
 
-/// SplitMix64, for seeded test data.
-fn mix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-fn uniform(seed: u64, k: u64) -> f64 {
-    (mix(seed.wrapping_mul(1_000_003).wrapping_add(k)) >> 11) as f64 / (1u64 << 53) as f64
-}
-
-/// A seeded camera pose over the table: tilt ≤ 10°, any yaw.
-fn random_pose(seed: u64) -> Iso3 {
-    let yaw = uniform(seed, 1) * std::f64::consts::TAU;
-    let tilt = uniform(seed, 2) * 10f64.to_radians();
-    let dir = uniform(seed, 3) * std::f64::consts::TAU;
-    let axis = nalgebra::Unit::new_normalize(Vector3::new(dir.cos(), dir.sin(), 0.0));
-    let r = UnitQuaternion::from_axis_angle(&axis, tilt)
-        * UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw)
-        * crane();
-    Iso3::from_parts(
-        Translation3::new(uniform(seed, 4) * 0.2 - 0.1, uniform(seed, 5) * 0.2 - 0.1, 0.3 + uniform(seed, 6) * 0.1),
-        r,
-    )
-}
-
 #[test]
 fn round_trips_of_t0() {
-    // §23 test 5: world → pixel → world ≤ 1e-9 m; pixel → world → pixel with κy = 8e-7 ≤ 1e-6 px.
-    let mut cam = CameraModel::baxter_wrist();
-    cam.kappa = [0.0, 8e-7];
-    for k in 0..10_000u64 {
-        let t_mc = random_pose(k);
-        let g = RayGeometry::new(&cam, &t_mc);
-        let (u, v) = (uniform(k, 7) * 639.0, uniform(k, 8) * 399.0);
-        let h = uniform(k, 9) * 0.2;
-        let hit = pixel_hit(&cam, &g, FocalSurface::Height(h), u, v);
-        let p_c = t_mc.inverse() * nalgebra::Point3::new(hit[0], hit[1], h);
-        let px = cam.project(&p_c.coords).unwrap();
-        assert!((px[0] - u).abs() < 1e-6 && (px[1] - v).abs() < 1e-6, "{k}: {u} {v} -> {px:?}");
-        let back = pixel_hit(&cam, &g, FocalSurface::Height(h), px[0], px[1]);
-        assert!((back[0] - hit[0]).abs() < 1e-9 && (back[1] - hit[1]).abs() < 1e-9, "{k}");
-    }
+    // §23 test 5: world → pixel → world ≤ 1e-9 m; pixel → world → pixel with κy = 8e-7 ≤ 1e-6 px
+    // (10⁴ seeded poses, T0's own code).
+    let (world, pixel) = back_vision::eval::round_trips(0);
+    assert!(world <= 1e-9 && pixel <= 1e-6, "{world} m, {pixel} px");
 }
 
 #[test]
 fn kernel_cells_are_the_floor_of_the_hit_away_from_boundaries() {
     // §23 test 5 / T0: the cell map against ⌊§3.4 hit⌋ for 8 seeded frames.
-    let cam = CameraModel::baxter_wrist();
-    let grid = GridSpec::default_at(0.0);
-    let (xc, yc) = grid.centre_cell();
-    for f in 0..8u64 {
-        let g = RayGeometry::new(&cam, &random_pose(100 + f));
-        let h = uniform(f, 11) * 0.2;
-        let k = CellMap::new(&g, &grid, FocalSurface::Height(h));
-        for v in (0..400).step_by(7) {
-            let row = k.row(f64::from(v) - 200.0);
-            for u in (0..640).step_by(5) {
-                let (x, y) = k.at(f64::from(u) - 320.0, &row);
-                let hit = pixel_hit(&cam, &g, FocalSurface::Height(h), f64::from(u), f64::from(v));
-                let (rx, ry) = (hit[0] / grid.cell + xc + 0.5, hit[1] / grid.cell + yc + 0.5);
-                let near = |a: f64| (a - a.round()).abs() <= 1e-9;
-                if !near(rx) && !near(ry) {
-                    assert_eq!((x.floor(), y.floor()), (rx.floor(), ry.floor()), "frame {f} pixel {u} {v}");
-                }
-            }
-        }
-    }
+    let (bad, compared) = back_vision::eval::kernel_floor_mismatches(0);
+    assert!(compared > 50_000 && bad == 0, "{bad} of {compared}");
 }
 
 /// A frame of one colour.
@@ -171,7 +116,7 @@ fn constant(cam: &CameraModel, rgb: [u8; 3]) -> Vec<u8> {
 
 /// A frame of seeded colours.
 fn hashed(cam: &CameraModel, seed: u64) -> Vec<u8> {
-    (0..cam.width as u64 * cam.height as u64 * 3).map(|k| (mix(seed * 7_919 + k) >> 56) as u8).collect()
+    (0..cam.width as u64 * cam.height as u64 * 3).map(|k| (uniform(seed * 7_919, k) * 256.0) as u8).collect()
 }
 
 fn stream_of(cam: &CameraModel, frames: Vec<(Iso3, Vec<u8>)>) -> Stream {
@@ -222,31 +167,8 @@ fn sums_are_bit_identical_for_any_worker_count_and_frame_order() {
     let s = seeded_stream(&cam);
     let grid = GridSpec::default_at(0.0);
     let settings = full(&cam);
-    let run = |s: &Stream, threads: usize| -> SumsMap {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| render(s, &grid, FocalSurface::Height(0.0), &settings, &NoProgress).unwrap().0)
-    };
-    let reference = run(&s, 1);
-    assert!(reference.total_rays() > 0);
-    for threads in [2, 3, 8] {
-        assert_eq!(run(&s, threads).sums, reference.sums, "{threads} workers");
-    }
-    // The same frames in other orders (the frame times decide the stream order, so the pixels
-    // and poses are moved between times).
-    let mut frames = s.frames.clone();
-    for order in [frames.iter().rev().cloned().collect::<Vec<_>>(), {
-        frames.rotate_left(3);
-        frames.swap(0, 5);
-        frames.clone()
-    }] {
-        let mut other = Stream::new();
-        other.add_camera(cam.clone()).unwrap();
-        for (k, mut f) in order.into_iter().enumerate() {
-            f.t = k as f64;
-            other.push(f).unwrap();
-        }
-        assert_eq!(run(&other, 3).sums, reference.sums);
-    }
+    // One thread against 2, 3 and 8, and the frames forward, reversed and shuffled.
+    assert_eq!(back_vision::eval::determinism(&s, &grid, &settings), (true, true));
 }
 
 #[test]

@@ -317,3 +317,48 @@ fn scenes_and_scans_can_be_json_files() {
     let e = run(&mut vm, "\"missing.json\" \"spiral 4\" 1 lf.synthStream").unwrap();
     assert!(e.contains("missing.json"), "{e}");
 }
+
+#[test]
+fn reflections_labels_and_poses_go_through_the_words() {
+    let d = scratch("glare");
+    let (mut vm, _) = machine(&d);
+    // Masks need their pass first; a bad glare mode is refused and leaves its argument.
+    let e = run(&mut vm, "\"u.png\" lf.saveUnobserved").unwrap();
+    assert!(e.contains("`lf.saveUnobserved`") && e.contains("lf.labelRays"), "{e}");
+    vm.clear_stacks();
+    let e = run(&mut vm, "\"sideways\" lf.setGlareKeep").unwrap();
+    assert!(e.contains("`lf.setGlareKeep`") && e.contains("sideways"), "{e}");
+    assert_eq!(stack(&vm), ["\"sideways\""]);
+    vm.clear_stacks();
+    let program = "\"ci_wrist\" lf.setCamera 200 sceneSetAngularApertureRows 320 sceneSetAngularApertureCols
+        \"clampS\" \"spiral 24\" 3 lf.synthStream pop
+        0 0.03 0.01 lf.suppressReflections \"g.png\" lf.saveGlareMask \"gd.png\" lf.saveDepth
+        \"similar\" lf.setGlareKeep 0 0.03 0.01 lf.suppressReflections
+        -0.01 0.03 0.01 lf.labelRays \"u.png\" lf.saveUnobserved \"ld.png\" lf.saveDepth 0 0 lf.heightAt
+        5 lf.framePose 0 1 lf.refinePoses lf.resetPoses 5 lf.framePose";
+    assert_eq!(run(&mut vm, program), None);
+    let st = stack(&vm);
+    assert_eq!(st.len(), 7, "{st:?}");
+    let (dissimilar, similar): (i64, i64) = (st[0].parse().unwrap(), st[1].parse().unwrap());
+    assert!(dissimilar >= 0 && similar >= 0, "{st:?}");
+    let changed: f64 = st[2].parse().unwrap();
+    assert!((0.0..=1.0).contains(&changed), "{changed}");
+    // A labelled height is one of the planes (NaN where no plane kept n_min rays).
+    assert!(["nan", "-0.01", "0.0", "0.01", "0.02", "0.03"].contains(&st[3].as_str()), "{st:?}");
+    let rms: f64 = st[5].parse().unwrap();
+    assert!(rms < 0.002, "{rms}");
+    assert_eq!(st[4], st[6], "the recorded pose is back");
+    let glare = image::open(d.join("g.png")).unwrap().to_luma8();
+    assert_eq!(glare.dimensions(), (251, 251));
+    assert!(glare.pixels().all(|p| [0, 64, 255].contains(&p.0[0])));
+    assert!(glare.pixels().any(|p| p.0[0] == 64));
+    let unobserved = image::open(d.join("u.png")).unwrap().to_luma8();
+    assert!(unobserved.pixels().all(|p| [0, 255].contains(&p.0[0])));
+    // The spiral of 24 frames leaves the map's corners unobserved and observes cells around the
+    // centre.
+    assert_eq!(unobserved.get_pixel(0, 0).0[0], 255);
+    assert!(unobserved.pixels().filter(|p| p.0[0] == 0).count() > 1000);
+    for f in ["gd.png", "ld.png"] {
+        assert_eq!(image::open(d.join(f)).unwrap().to_rgb8().dimensions(), (251, 251));
+    }
+}

@@ -522,7 +522,16 @@ fn frame_from(
     let ycc = rgb_to_ycc_pixels(rgb.as_raw());
     // Unknown keys are notes, not reasons to skip the frame.
     Ok((
-        Frame { camera, t, pose, ee_pose, ycc: Arc::from(ycc), window: None, source: FrameSource::File(path) },
+        Frame {
+            camera,
+            t,
+            pose,
+            ee_pose,
+            ycc: Arc::from(ycc),
+            window: None,
+            source: FrameSource::File(path),
+            recorded_pose: None,
+        },
         problems,
     ))
 }

@@ -57,6 +57,8 @@ pub struct Frame {
     /// The retained pixels (the whole image unless the stream was cropped).
     pub window: Option<PixelRect>,
     pub source: FrameSource,
+    /// The pose as recorded, kept while pose refinement (§15) has moved `pose`.
+    pub recorded_pose: Option<Iso3>,
 }
 
 impl Frame {
@@ -76,6 +78,7 @@ impl Frame {
             ycc: ycc.into(),
             window: None,
             source: FrameSource::Rgb(rgb.into()),
+            recorded_pose: None,
         }
     }
 
