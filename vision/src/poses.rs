@@ -234,14 +234,7 @@ pub fn refine_poses(
             progress.advance(1);
         }
         // Gauge fix: a motion of all frames together is not observable against a plane.
-        let centres: Vec<[f64; 2]> = recorded
-            .iter()
-            .map(|r| {
-                let c = (anchor.inverse() * r).translation.vector;
-                [c.x, c.y]
-            })
-            .collect();
-        remove_common_motion(&centres, &mut delta);
+        remove_common_motion(&map_centres(&recorded, &anchor), &mut delta);
     }
     progress.finish();
     for (f, &i) in frames.iter().enumerate() {
@@ -269,6 +262,17 @@ fn common_motion(centres: &[[f64; 2]], delta: &[[f64; 3]]) -> (f64, [f64; 2]) {
         t[1] += p[1] + d[1] - (s * p[0] + c * p[1]);
     }
     (theta, [t[0] / n, t[1] / n])
+}
+
+/// The (x, y) of camera centres in the map frame.
+fn map_centres(poses: &[Iso3], anchor: &Iso3) -> Vec<[f64; 2]> {
+    poses
+        .iter()
+        .map(|p| {
+            let c = (anchor.inverse() * p).translation.vector;
+            [c.x, c.y]
+        })
+        .collect()
 }
 
 /// Takes the common rigid motion out of the offsets: each moved centre c_i + δ_i is mapped back
@@ -343,14 +347,7 @@ fn shuffle(order: &mut [usize], seed: u64) {
 /// refinement cannot see it.
 pub fn gauge_fixed_rms(poses: &[Iso3], truth: &[Iso3], anchor: &Iso3) -> f64 {
     let mut errors: Vec<[f64; 3]> = poses.iter().zip(truth).map(|(p, t)| pose_offset(t, p, anchor)).collect();
-    let centres: Vec<[f64; 2]> = truth
-        .iter()
-        .map(|t| {
-            let c = (anchor.inverse() * t).translation.vector;
-            [c.x, c.y]
-        })
-        .collect();
-    remove_common_motion(&centres, &mut errors);
+    remove_common_motion(&map_centres(truth, anchor), &mut errors);
     let n = errors.len().max(1) as f64;
     (errors.iter().map(|e| e[0] * e[0] + e[1] * e[1]).sum::<f64>() / n).sqrt()
 }

@@ -577,10 +577,29 @@ impl SceneSpec {
             "flat" | "calib" => Ok(SceneSpec { table, objects: vec![], seed }),
             "objects10" => Ok(SceneSpec { table, objects: scatter(&object_kinds(), seed), seed }),
             "glossy" => Ok(SceneSpec { table, objects: glossy_placement(), seed }),
+            "clutter5" => {
+                // Five of the ten, chosen by the seed, placed like objects10.
+                let mut kinds = object_kinds();
+                kinds.sort_by(|a, b| {
+                    let key = |k: &ObjectKind| {
+                        unit(&[
+                            seed,
+                            tag::PLACEMENT,
+                            99,
+                            k.name.len() as u64,
+                            k.name.as_bytes()[0].into(),
+                            k.height.to_bits(),
+                        ])
+                    };
+                    key(a).total_cmp(&key(b))
+                });
+                kinds.truncate(5);
+                Ok(SceneSpec { table, objects: scatter(&kinds, seed), seed })
+            }
             other => match object_kind(other) {
                 Some(kind) => Ok(SceneSpec { table, objects: vec![Placed { kind, x: 0.0, y: 0.0, theta: 0.0 }], seed }),
                 None => Err(VisionError::InvalidArgument(format!(
-                    "unknown scene `{other}` (presets: flat, calib, objects10, glossy, or an object name)"
+                    "unknown scene `{other}` (presets: flat, calib, objects10, clutter5, glossy, or an object name)"
                 ))),
             },
         }
@@ -881,13 +900,7 @@ pub fn ee_pose(x: f64, y: f64) -> Iso3 {
 
 /// Seeded non-overlapping poses for `kinds` within ±0.1 m (footprints ≥ 1.5 cm apart).
 fn scatter(kinds: &[ObjectKind], seed: u64) -> Vec<Placed> {
-    let radius = |k: &ObjectKind| match &k.shape {
-        Shape::Cylinder { radius } | Shape::Dome { radius, .. } => *radius,
-        Shape::HalfEllipsoid { semi } => semi[0].max(semi[1]),
-        Shape::Boxes(b) => {
-            b.iter().map(|b| b[0].abs().max(b[1].abs()).hypot(b[2].abs().max(b[3].abs()))).fold(0.0, f64::max)
-        }
-    };
+    let radius = |k: &ObjectKind| k.shape.bound();
     let mut placed: Vec<Placed> = vec![];
     for (i, k) in kinds.iter().enumerate() {
         for attempt in 0..10_000u64 {

@@ -501,17 +501,22 @@ fn suppress_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError>
     Ok(())
 }
 
+/// The top value, a String naming one of `options`, as its value (not yet popped); otherwise
+/// `InvalidArgument` listing the names.
+fn choice<T: Copy>(ctx: &Ctx, what: &str, options: &[(&str, T)]) -> Result<T, RuntimeError> {
+    let name = str_arg(ctx)?;
+    options.iter().find(|(n, _)| *n == name).map(|(_, v)| *v).ok_or_else(|| {
+        let names: Vec<&str> = options.iter().map(|(n, _)| *n).collect();
+        fail(ctx, VisionError::InvalidArgument(format!("unknown {what} `{name}` ({})", names.join(" or "))))
+    })
+}
+
 fn set_glare_keep(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
-    let mode = match str_arg(ctx)?.as_str() {
-        "dissimilar" => SuppressionMode::Dissimilar,
-        "similar" => SuppressionMode::Similar,
-        other => {
-            return Err(fail(
-                ctx,
-                VisionError::InvalidArgument(format!("the glare mode is \"dissimilar\" or \"similar\", not {other:?}")),
-            ))
-        }
-    };
+    let mode = choice(
+        ctx,
+        "glare mode",
+        &[("dissimilar", SuppressionMode::Dissimilar), ("similar", SuppressionMode::Similar)],
+    )?;
     ctx.drop_args(1);
     s.glare_mode = mode;
     Ok(())
@@ -579,17 +584,8 @@ fn depth_marginal(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError
 }
 
 fn set_depth_rule(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
-    let rule = str_arg(ctx)?;
-    let rule = match rule.as_str() {
-        "variance" => DepthRule::VarianceSum,
-        "logvariance" => DepthRule::LogVariance,
-        other => {
-            return Err(fail(
-                ctx,
-                VisionError::InvalidArgument(format!("unknown depth rule `{other}` (variance or logvariance)")),
-            ))
-        }
-    };
+    let rule =
+        choice(ctx, "depth rule", &[("variance", DepthRule::VarianceSum), ("logvariance", DepthRule::LogVariance)])?;
     ctx.drop_args(1);
     s.depth.rule = rule;
     Ok(())

@@ -88,3 +88,23 @@ fn every_cell_the_spiral_covers_was_seen_and_the_truth_is_written() {
     assert_eq!(layers, 6);
     assert_eq!(std::fs::metadata(dir.join("truth/layers.bin")).unwrap().len() as usize, 4 * layers * grid.cells());
 }
+
+#[test]
+fn clutter5_places_five_seeded_objects_apart() {
+    // §17.3: five seeded objects, footprints ≥ 1.5 cm apart (their bounding circles here).
+    let a = SceneSpec::preset("clutter5", 3).unwrap();
+    let b = SceneSpec::preset("clutter5", 4).unwrap();
+    assert_eq!(a.objects.len(), 5);
+    let names = |s: &SceneSpec| s.objects.iter().map(|o| o.kind.name.clone()).collect::<Vec<_>>();
+    let mut distinct = names(&a);
+    distinct.sort();
+    distinct.dedup();
+    assert_eq!(distinct.len(), 5, "{:?}", names(&a));
+    assert!(names(&a) != names(&b) || a.objects[0].x != b.objects[0].x, "the seed chooses");
+    assert_eq!(SceneSpec::preset("clutter5", 3).unwrap(), a, "and only the seed");
+    let grid = GridSpec::default_at(0.0);
+    let truth = GroundTruth::at_grid(&a, &grid);
+    for k in 1..=5u16 {
+        assert!(truth.label.contains(&k), "object {k} has a footprint");
+    }
+}

@@ -469,13 +469,53 @@ pub fn t3(setup: &Setup) -> Vec<Row> {
 
 // ---------------------------------------------------------------------------------------- T4, T5
 
-/// A photograph of the table plane from a scan.
-fn photograph(setup: &Setup, scene: &SceneSpec, frames: &str) -> StatsMap {
-    let scan = setup.scan(scene, frames, &ScanOptions::default());
-    match render(&scan.stream, &setup.grid(), FocalSurface::Height(0.0), &setup.render(), &NoProgress) {
-        Ok((map, _)) => stats_of(&map),
-        Err(_) => StatsMap::from_sums(&SumsMap::new(setup.grid()), 10.0),
+/// A photograph of the table plane from a scan of `scene`: the tier's camera and aperture; at the
+/// full tier from `Fast` frames (T4 and T5 take many scans; see their metric text). Kept per
+/// process, so the targets that scan the same scene (T4 and T5 share their captures and trials)
+/// render it once.
+fn photograph(setup: &Setup, scene: &SceneSpec, frames: &str) -> std::sync::Arc<StatsMap> {
+    type Photos = std::sync::Mutex<Vec<(String, std::sync::Arc<StatsMap>)>>;
+    static CACHE: std::sync::OnceLock<Photos> = std::sync::OnceLock::new();
+    let key = format!("{:?}|{scene:?}|{frames}", setup.tier);
+    let cache = CACHE.get_or_init(|| std::sync::Mutex::new(vec![]));
+    if let Some((_, p)) = cache.lock().ok().and_then(|c| c.iter().find(|(k, _)| *k == key).cloned()) {
+        return p;
     }
+    let grid = setup.grid();
+    let spec =
+        crate::scene::ScanSpec::parse(frames).unwrap_or(crate::scene::ScanSpec::Spiral { frames: 2, step: 0.01625 });
+    let quality = setup.pick(setup.quality(), crate::scene::Quality::Fast);
+    let photo = scene
+        .scan(&setup.camera(), &spec, quality, &grid)
+        .and_then(|(stream, _)| render(&stream, &grid, FocalSurface::Height(0.0), &setup.render(), &NoProgress))
+        .map(|(map, _)| stats_of(&map))
+        .unwrap_or_else(|_| StatsMap::from_sums(&SumsMap::new(grid), 10.0));
+    let photo = std::sync::Arc::new(photo);
+    if let Ok(mut c) = cache.lock() {
+        c.push((key, photo.clone()));
+    }
+    photo
+}
+
+/// The photographs of T4 and T5: the bare table, object `name` alone at the origin, and trial k
+/// of it at its seeded pose (the same scene in both targets).
+fn background_photo(setup: &Setup, frames: &str) -> std::sync::Arc<StatsMap> {
+    photograph(setup, &setup.preset("flat", 100), frames)
+}
+
+fn alone_photo(setup: &Setup, name: &str, frames: &str) -> std::sync::Arc<StatsMap> {
+    photograph(setup, &setup.scene(&[(name, 0.0, 0.0, 0.0)], 101 + name_index(name)), frames)
+}
+
+/// Trial k of `name`: its pose and photograph.
+fn trial_photo(setup: &Setup, name: &str, k: u64, frames: &str) -> ((f64, f64, f64), std::sync::Arc<StatsMap>) {
+    let n = name_index(name);
+    let (x, y, theta) = trial_pose(setup.seed(400 + n), k);
+    ((x, y, theta), photograph(setup, &setup.scene(&[(name, x, y, theta)], 200 + 10 * n + k), frames))
+}
+
+fn name_index(name: &str) -> u64 {
+    TEN.iter().position(|n| *n == name).unwrap_or(TEN.len()) as u64
 }
 
 fn density_against(observed: &StatsMap, background: &StatsMap) -> Vec<f64> {
@@ -507,31 +547,24 @@ pub fn t4(setup: &Setup) -> Vec<Row> {
     let tier = setup.tier;
     let names: Vec<&str> = setup.pick(vec!["clampS", "arch", "strawberry"], TEN.to_vec());
     let (trials, frames) = setup.pick((4u64, "spiral 64"), (2u64, "spiral 200"));
-    let fast = Setup { tier: Tier::Ci, seed: setup.seed };
-    // At the full tier: the full camera and aperture, but `Fast` frames and fewer trials (see
-    // the metric text) so that the tier stays within its half hour.
-    let shot = |scene: &SceneSpec| {
-        if setup.ci() {
-            photograph(setup, scene, frames)
-        } else {
-            photograph_fast(setup, &fast, scene, frames)
-        }
-    };
-    let background = shot(&setup.preset("flat", 100));
-    let mut errors = vec![];
-    let mut refined_errors = vec![];
+    // At the full tier: fewer trials and `Fast` frames (see the metric text), so that the tier
+    // stays near its half hour.
+    let background = background_photo(setup, frames);
+    // (object, error) per trial; §22 groups the objects ≤ 4.5 cm tall, duploTall and mustard.
+    let mut errors: Vec<(&str, f64)> = vec![];
+    let mut refined_errors: Vec<(&str, f64)> = vec![];
     let mut yaw_worst = 0f64;
     let mut arch_sign = true;
     let plain = ModelSettings { refine: false, ..ModelSettings::default() };
-    for (n, name) in names.iter().enumerate() {
-        let alone = shot(&setup.scene(&[(name, 0.0, 0.0, 0.0)], 101 + n as u64));
+    let short = |name: &str| crate::scene::object_kind(name).is_some_and(|k| k.height <= 0.045 + 1e-9);
+    for name in &names {
+        let alone = alone_photo(setup, name, frames);
         let Ok(model) = capture(name, &alone, &background, &density_against(&alone, &background), &plain) else {
-            errors.push(f64::INFINITY);
+            errors.push((name, f64::INFINITY));
             continue;
         };
         for k in 0..trials {
-            let (x, y, theta) = trial_pose(setup.seed(400 + n as u64), k);
-            let scene = shot(&setup.scene(&[(name, x, y, theta)], 200 + 10 * n as u64 + k));
+            let ((x, y, theta), scene) = trial_photo(setup, name, k, frames);
             let d = density_against(&scene, &background);
             for (refine, out) in [(false, &mut errors), (true, &mut refined_errors)] {
                 if refine && setup.ci() {
@@ -540,12 +573,12 @@ pub fn t4(setup: &Setup) -> Vec<Row> {
                 let settings = ModelSettings { refine, ..ModelSettings::default() };
                 let Ok(found) = localize(&model, &scene, &background, &d, &settings, &DiscrepancySettings::default())
                 else {
-                    out.push(f64::INFINITY);
+                    out.push((name, f64::INFINITY));
                     continue;
                 };
                 let (ox, oy) = origin_of(&model, found.x, found.y, found.theta);
-                out.push((ox - x).hypot(oy - y));
-                if !refine && !is_cylinder(name) {
+                out.push((name, (ox - x).hypot(oy - y)));
+                if !refine && !is_cylinder(name) && short(name) {
                     let yaw = wrap(found.theta - theta).abs();
                     // A box looks the same turned by π; the arch does not.
                     let yaw = if *name == "arch" { yaw } else { yaw.min(std::f64::consts::PI - yaw) };
@@ -557,13 +590,17 @@ pub fn t4(setup: &Setup) -> Vec<Row> {
             }
         }
     }
-    let m = mean(&errors);
-    let mut sorted = errors.clone();
+    let of = |v: &[(&str, f64)], keep: &dyn Fn(&str) -> bool| {
+        v.iter().filter(|e| keep(e.0)).map(|e| e.1).collect::<Vec<_>>()
+    };
+    let small = of(&errors, &short);
+    let m = mean(&small);
+    let mut sorted = small.clone();
     let p95 = {
         sorted.sort_by(f64::total_cmp);
         sorted.get(((sorted.len() as f64 * 0.95).ceil() as usize).saturating_sub(1)).copied().unwrap_or(f64::NAN)
     };
-    let data = format!("{} objects × {trials} trials, {frames}", names.len());
+    let data = format!("objects ≤ 4.5 cm, {} trials each, {frames}", trials);
     let mut rows = vec![
         Row::new(
             "T4",
@@ -576,19 +613,47 @@ pub fn t4(setup: &Setup) -> Vec<Row> {
         Row::new(
             "T4",
             tier,
-            "worst yaw error (non-cylinders)",
+            "worst yaw error (objects ≤ 4.5 cm, not cylinders)",
             format!("{:.1}°", yaw_worst.to_degrees()),
             "≤ 5°",
             yaw_worst <= 5f64.to_radians(),
         ),
         Row::new("T4", tier, "arch θ sign right in every trial", verdict_sign(arch_sign), "all", arch_sign),
     ];
+    if !setup.ci() {
+        rows.push(Row::new("T4", tier, "p95 translation error, objects ≤ 4.5 cm", mm(p95), "≤ 3 mm", p95 <= 0.003));
+        for (name, limit) in [("duploTall", 0.004), ("mustard", 0.007)] {
+            let e = mean(&of(&errors, &|n| n == name));
+            rows.push(Row::new(
+                "T4",
+                tier,
+                &format!("{name} mean error at h = 0"),
+                mm(e),
+                &format!("≤ {}", mm(limit)),
+                e <= limit,
+            ));
+        }
+        rows.push(Row::new(
+            "T4",
+            tier,
+            "duploTall with ML-depth models and scenes",
+            "not built".into(),
+            "≤ 2 mm",
+            false,
+        ));
+    }
     if setup.ci() {
         rows.push(Row::full_only("T4s", "mean error with refinement"));
     } else {
-        rows.push(Row::new("T4", tier, "p95 translation error", mm(p95), "≤ 3 mm", p95 <= 0.003));
-        let r = mean(&refined_errors);
-        let mut row = Row::new("T4s", tier, "mean error with refinement", mm(r), "≤ 0.7 mm (stretch)", r <= 0.0007);
+        let r = mean(&of(&refined_errors, &short));
+        let mut row = Row::new(
+            "T4s",
+            tier,
+            "mean error with refinement, objects ≤ 4.5 cm",
+            mm(r),
+            "≤ 0.7 mm (stretch)",
+            r <= 0.0007,
+        );
         if row.status == Status::Fail {
             row.status = Status::Stretch;
         }
@@ -601,50 +666,27 @@ fn verdict_sign(right: bool) -> String {
     if right { "right" } else { "wrong in some" }.into()
 }
 
-/// A full-tier photograph from `Fast` frames with the full tier's camera and aperture.
-fn photograph_fast(setup: &Setup, _fast: &Setup, scene: &SceneSpec, frames: &str) -> StatsMap {
-    let spec =
-        crate::scene::ScanSpec::parse(frames).unwrap_or(crate::scene::ScanSpec::Spiral { frames: 2, step: 0.01625 });
-    let grid = setup.grid();
-    let Ok((stream, _)) = scene.scan(&setup.camera(), &spec, crate::scene::Quality::Fast, &grid) else {
-        return StatsMap::from_sums(&SumsMap::new(grid), 10.0);
-    };
-    match render(&stream, &grid, FocalSurface::Height(0.0), &setup.render(), &NoProgress) {
-        Ok((map, _)) => stats_of(&map),
-        Err(_) => StatsMap::from_sums(&SumsMap::new(grid), 10.0),
-    }
-}
-
 pub fn t5(setup: &Setup) -> Vec<Row> {
     let tier = setup.tier;
     let mut rows = vec![];
     // T5: classification of isolated objects.
     let names: Vec<&str> = setup.pick(vec!["clampS", "arch", "duploY", "duckie"], TEN.to_vec());
     let (trials, frames) = setup.pick((3u64, "spiral 64"), (1u64, "spiral 200"));
-    let shot = |scene: &SceneSpec| {
-        if setup.ci() {
-            photograph(setup, scene, frames)
-        } else {
-            photograph_fast(setup, setup, scene, frames)
-        }
-    };
-    let background = shot(&setup.preset("flat", 100));
+    let background = background_photo(setup, frames);
     let plain = ModelSettings { refine: false, ..ModelSettings::default() };
     let models: Vec<ObjectModel> = names
         .iter()
-        .enumerate()
-        .filter_map(|(n, name)| {
-            let alone = shot(&setup.scene(&[(name, 0.0, 0.0, 0.0)], 101 + n as u64));
+        .filter_map(|name| {
+            let alone = alone_photo(setup, name, frames);
             capture(name, &alone, &background, &density_against(&alone, &background), &plain).ok()
         })
         .collect();
     let refs: Vec<&ObjectModel> = models.iter().collect();
     let mut right = 0;
     let mut total: usize = 0;
-    for (n, name) in names.iter().enumerate() {
+    for name in &names {
         for k in 0..trials {
-            let (x, y, theta) = trial_pose(setup.seed(500 + n as u64), k);
-            let scene = shot(&setup.scene(&[(name, x, y, theta)], 300 + 10 * n as u64 + k));
+            let (_, scene) = trial_photo(setup, name, k, frames);
             let d = density_against(&scene, &background);
             total += 1;
             if let Ok(Some((i, _))) = classify(&refs, &scene, &background, &d, &plain, &DiscrepancySettings::default())
@@ -665,10 +707,30 @@ pub fn t5(setup: &Setup) -> Vec<Row> {
     if setup.ci() {
         rows.push(Row::full_only("T5c", "clutter5 queries located within 5 mm"));
     } else {
-        rows.push(Row {
-            status: Status::Fail,
-            ..Row::new("T5c", tier, "clutter5 queries located within 5 mm", "not built".into(), "≥ 45/50", false)
-        });
+        // T5c: each object of ten clutter5 scenes looked for by name, D = 20 000.
+        let deep = ModelSettings { search_depth: 20_000, ..plain };
+        let (mut found, mut asked) = (0, 0);
+        for scene_k in 0..10 {
+            let scene = setup.preset("clutter5", 600 + scene_k);
+            let observed = photograph(setup, &scene, frames);
+            let d = density_against(&observed, &background);
+            for o in &scene.objects {
+                let Some(model) = models.iter().find(|m| m.name == o.kind.name) else { continue };
+                asked += 1;
+                if let Ok(l) = localize(model, &observed, &background, &d, &deep, &DiscrepancySettings::default()) {
+                    let (ox, oy) = origin_of(model, l.x, l.y, l.theta);
+                    found += usize::from((ox - o.x).hypot(oy - o.y) <= 0.005);
+                }
+            }
+        }
+        rows.push(Row::new(
+            "T5c",
+            tier,
+            &format!("clutter5 queries located within 5 mm, {frames}"),
+            format!("{found}/{asked}"),
+            "≥ 45/50",
+            found >= 45 && asked == 50,
+        ));
     }
     rows.extend(t5d(setup));
     rows.extend(t5n(tier));
@@ -812,13 +874,13 @@ pub fn t6(setup: &Setup) -> Vec<Row> {
         discrepancy(&stats_of(second), &stats_of(first), &DiscrepancySettings::default())
             .map_or(usize::MAX, |d| d.count_above(0.5))
     };
-    let area = match run(&rotated, SuppressionMode::Similar) {
+    let (area, counts) = match run(&rotated, SuppressionMode::Similar) {
         Ok(again) => {
             let plain = false_area(single, &again.first.ml);
             let suppressed = false_area(&sim.map, &again.map);
-            suppressed as f64 / plain.max(1) as f64
+            (suppressed as f64 / plain.max(1) as f64, format!(" ({suppressed} vs {plain} cells)"))
         }
-        Err(_) => f64::INFINITY,
+        Err(_) => (f64::INFINITY, String::new()),
     };
     let (t_a, t_b) = setup.pick((0.7, 0.7), (0.5, 0.5));
     let data = format!("{} curved, {} tile, {} matte cells", curved.len(), flat_glossy.len(), matte.len());
@@ -851,7 +913,7 @@ pub fn t6(setup: &Setup) -> Vec<Row> {
             "T6b",
             tier,
             "Similar: false discrepancy vs 45° re-scan",
-            format!("{area:.2}"),
+            format!("{area:.2}{counts}"),
             &format!("≤ {t_b}"),
             area <= t_b,
         ),
@@ -873,11 +935,9 @@ pub fn t7(setup: &Setup) -> Vec<Row> {
     let mut stream = scan.stream;
     let grid = setup.grid();
     let settings = RenderSettings { aperture: [truth_cam.height, truth_cam.width], ..RenderSettings::default() };
+    // Only μ starts off (4 % high); κy is searched afterwards from the preset's centre 8e-7.
     let mut cam = truth_cam.clone();
     cam.mu = [cam.mu[0] * 1.04, cam.mu[1] * 1.04];
-    if !setup.ci() {
-        cam.kappa[1] = 8e-7;
-    }
     let search = |cam: &mut CameraModel, stream: &mut Stream, param: Param, centre: f64, step: f64, steps: usize| {
         if let Ok((best, _)) = calibrate(stream, cam, param, [0.0, 0.0], [centre, step], steps, &grid, &settings, 10.0)
         {
@@ -1059,16 +1119,17 @@ pub fn t9(setup: &Setup) -> Vec<Row> {
         // A line scan along y = 0 past `duploTall` at (0, 0.12): the cells it hides.
         let scene = setup.scene(&[("duploTall", 0.0, 0.12, 0.0)], 42);
         let line = setup.scan(&scene, "line 143", &ScanOptions::default());
-        let iou =
-            label_rays(&line.stream, &grid, &hs, &setup.render(), depth, settings, &NoProgress).map_or(0.0, |l| {
-                let u = &l.first().unobserved;
-                let hidden: Vec<bool> = (0..grid.cells())
-                    .map(|k| line.truth.label[k] == 0 && line.truth.visibility.get(k).is_some_and(|&v| v == 0))
-                    .collect();
-                let both = (0..grid.cells()).filter(|&k| u[k] && hidden[k]).count();
-                let either = (0..grid.cells()).filter(|&k| u[k] || hidden[k]).count();
-                both as f64 / either.max(1) as f64
-            });
+        // The whole image as the aperture, as §17.6's visibility counts every pixel.
+        let whole = RenderSettings { aperture: [setup.camera().height, setup.camera().width], ..setup.render() };
+        let iou = label_rays(&line.stream, &grid, &hs, &whole, depth, settings, &NoProgress).map_or(0.0, |l| {
+            let u = &l.first().unobserved;
+            let hidden: Vec<bool> = (0..grid.cells())
+                .map(|k| line.truth.label[k] == 0 && line.truth.visibility.get(k).is_some_and(|&v| v == 0))
+                .collect();
+            let both = (0..grid.cells()).filter(|&k| u[k] && hidden[k]).count();
+            let either = (0..grid.cells()).filter(|&k| u[k] || hidden[k]).count();
+            both as f64 / either.max(1) as f64
+        });
         rows.push(Row::new(
             "T9",
             tier,
