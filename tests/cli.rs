@@ -189,7 +189,8 @@ fn vision_eval_prints_its_rows_and_writes_them_as_json() {
     for (r, id) in rows[4..].iter().zip(["T10a", "T10b", "T10c", "T10d", "T10e", "T10f"]) {
         assert!(r.starts_with(id) && r.ends_with("FULL-ONLY"), "{r}");
     }
-    let written: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).expect("json")).expect("valid");
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).expect("json")).expect("valid");
     let ids: Vec<&str> = written.as_array().expect("rows").iter().filter_map(|r| r["id"].as_str()).collect();
     assert_eq!(ids.len(), 10);
     assert_eq!((ids[0], ids[9]), ("T0", "T10f"));
