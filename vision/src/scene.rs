@@ -22,7 +22,13 @@ fn mix(state: u64, v: u64) -> u64 {
 
 /// A pure function of its inputs: every random number of the renderer comes from here.
 fn hash(values: &[u64]) -> u64 {
-    values.iter().fold(0x005E_ED0F_BAC4_u64, |s, &v| mix(s, v))
+    hash_on(0x005E_ED0F_BAC4_u64, values)
+}
+
+/// The hash continued from a state: `hash(a ++ b) = hash_on(hash(a), b)`, so a prefix shared by
+/// several numbers (a lattice corner's three channels, a pixel's three noises) is mixed once.
+fn hash_on(state: u64, values: &[u64]) -> u64 {
+    values.iter().fold(state, |s, &v| mix(s, v))
 }
 
 /// A hash as a uniform number in [0, 1).
@@ -37,7 +43,11 @@ fn unit(values: &[u64]) -> f64 {
 
 /// A standard normal by Box–Muller.
 fn normal(values: &[u64]) -> f64 {
-    let h = hash(values);
+    normal_of(hash(values))
+}
+
+/// The standard normal of a hash.
+fn normal_of(h: u64) -> f64 {
     let u1 = to_unit(mix(h, 1)).max(1e-300);
     let u2 = to_unit(mix(h, 2));
     (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
@@ -63,10 +73,15 @@ fn value_noise(seed: u64, salt: u64, x: f64, y: f64) -> [f64; 3] {
     let (fx, fy) = (x.floor(), y.floor());
     let (tx, ty) = (smoothstep(x - fx), smoothstep(y - fy));
     let (ix, iy) = (fx as i64, fy as i64);
-    let at = |i: i64, j: i64, c: u64| unit(&[seed, tag::VALUE_NOISE, salt, i as u64, j as u64, c]) * 2.0 - 1.0;
+    // Each corner's three channel values, from one shared prefix of the hash.
+    let corner = |i: i64, j: i64| {
+        let prefix = hash(&[seed, tag::VALUE_NOISE, salt, i as u64, j as u64]);
+        [0u64, 1, 2].map(|c| to_unit(mix(prefix, c)) * 2.0 - 1.0)
+    };
+    let (c00, c10, c01, c11) = (corner(ix, iy), corner(ix + 1, iy), corner(ix, iy + 1), corner(ix + 1, iy + 1));
     [0, 1, 2].map(|c| {
-        let a = at(ix, iy, c) + (at(ix + 1, iy, c) - at(ix, iy, c)) * tx;
-        let b = at(ix, iy + 1, c) + (at(ix + 1, iy + 1, c) - at(ix, iy + 1, c)) * tx;
+        let a = c00[c] + (c10[c] - c00[c]) * tx;
+        let b = c01[c] + (c11[c] - c01[c]) * tx;
         a + (b - a) * ty
     })
 }
@@ -671,7 +686,8 @@ impl SceneSpec {
         let mut rgb = vec![0u8; w * h * 3];
         rgb.par_chunks_mut(w * 3).enumerate().for_each(|(v, row)| {
             for u in 0..w {
-                let noise = |c: u64| 2.0 * normal(&[self.seed, tag::SENSOR_NOISE, frame, (v * w + u) as u64, c]);
+                let pixel = hash(&[self.seed, tag::SENSOR_NOISE, frame, (v * w + u) as u64]);
+                let noise = |c: u64| 2.0 * normal_of(hash_on(pixel, &[c]));
                 let px = &mut row[u * 3..u * 3 + 3];
                 if under_gripper(cam, u as f64, v as f64) {
                     for (c, (p, base)) in px.iter_mut().zip([35.0, 35.0, 38.0]).enumerate() {
