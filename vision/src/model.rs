@@ -216,33 +216,20 @@ pub fn score(
     let (xc, yc) = g.centre_cell();
     let r = reach(m);
     let (ci, cj) = ((x / g.cell + xc).round() as i64, (y / g.cell + yc).round() as i64);
-    let (mut total, mut support, mut covered) = (0.0, 0u64, 0u64);
-    for j in (cj - r).max(0)..=(cj + r).min(g.ny as i64 - 1) {
-        for i in (ci - r).max(0)..=(ci + r).min(g.nx as i64 - 1) {
+    let rows = (cj - r).max(0)..=(cj + r).min(g.ny as i64 - 1);
+    let supported = rows
+        .flat_map(|j| ((ci - r).max(0)..=(ci + r).min(g.nx as i64 - 1)).map(move |i| (i, j)))
+        .filter_map(|(i, j)| {
             let (px, py) = g.cell_centre(i as u32, j as u32);
             let (qx, qy) = to_model(px, py, x, y, theta);
             if support_at(m, qx, qy) <= settings.support_threshold {
-                continue;
+                return None;
             }
-            let Some((model, _)) = sample(m, qx, qy, settings.min_count) else { continue };
-            support += 1;
-            let k = (i + g.nx as i64 * j) as usize;
-            let (o, p) = (&observed.cells[k], &predicted.cells[k]);
-            if o.n < settings.min_count || p.n < settings.min_count {
-                continue;
-            }
-            covered += 1;
-            for (ch, s2) in change.predicted_variance(p).into_iter().enumerate() {
-                total += ln_normal(o.mean[ch], model.mean[ch], model.var[ch].max(settings.sigma2_min))
-                    - ln_normal(o.mean[ch], p.mean[ch], s2);
-            }
-        }
-    }
-    if support == 0 || (covered as f64) < settings.min_coverage * support as f64 {
-        f64::NEG_INFINITY
-    } else {
-        total
-    }
+            let (model, _) = sample(m, qx, qy, settings.min_count)?;
+            Some(((i + g.nx as i64 * j) as usize, model.mean, model.var.map(|v| v.max(settings.sigma2_min))))
+        });
+    let background = |k: usize| background_term(&observed.cells[k], &predicted.cells[k], settings, change);
+    tally(supported, observed, background, settings.min_coverage)
 }
 
 /// The model turned by one of the search's orientations, sampled at whole-cell offsets: the
@@ -279,21 +266,46 @@ fn scene_terms(
     settings: &ModelSettings,
     change: &DiscrepancySettings,
 ) -> Vec<Option<f64>> {
-    observed
-        .cells
-        .par_iter()
-        .zip(&predicted.cells)
-        .map(|(o, p)| {
-            (o.n >= settings.min_count && p.n >= settings.min_count).then(|| {
-                change
-                    .predicted_variance(p)
-                    .into_iter()
-                    .enumerate()
-                    .map(|(ch, s2)| ln_normal(o.mean[ch], p.mean[ch], s2))
-                    .sum()
-            })
-        })
-        .collect()
+    observed.cells.par_iter().zip(&predicted.cells).map(|(o, p)| background_term(o, p, settings, change)).collect()
+}
+
+/// Σ_ch ln N(observed; predicted) of one cell, `None` where either is thinner than n_min.
+fn background_term(
+    o: &CellStats,
+    p: &CellStats,
+    settings: &ModelSettings,
+    change: &DiscrepancySettings,
+) -> Option<f64> {
+    (o.n >= settings.min_count && p.n >= settings.min_count).then(|| {
+        change.predicted_variance(p).into_iter().enumerate().map(|(ch, s2)| ln_normal(o.mean[ch], p.mean[ch], s2)).sum()
+    })
+}
+
+/// The score of §11.3 from the model's Gaussians over its supported in-map cells
+/// (cell, mean, floored variance) and each cell's background term: Σ over covered cells of
+/// ln N(observed; model) − background; −∞ below the minimum coverage.
+fn tally(
+    supported: impl Iterator<Item = (usize, [f64; 3], [f64; 3])>,
+    observed: &StatsMap,
+    background: impl Fn(usize) -> Option<f64>,
+    min_coverage: f64,
+) -> f64 {
+    let (mut total, mut support, mut covered) = (0.0, 0u64, 0u64);
+    for (k, mean, var) in supported {
+        support += 1;
+        let Some(b) = background(k) else { continue };
+        covered += 1;
+        let o = &observed.cells[k];
+        for ch in 0..3 {
+            total += ln_normal(o.mean[ch], mean[ch], var[ch]);
+        }
+        total -= b;
+    }
+    if support == 0 || (covered as f64) < min_coverage * support as f64 {
+        f64::NEG_INFINITY
+    } else {
+        total
+    }
 }
 
 /// `score` at the centre of cell (ci, cj) with a turned model: the same sum, from the shared
@@ -308,27 +320,11 @@ fn score_on_cell(
 ) -> f64 {
     let g = &observed.grid;
     let (nx, ny) = (i64::from(g.nx), i64::from(g.ny));
-    let (mut total, mut support, mut covered) = (0.0, 0u64, 0u64);
-    for &(di, dj, mean, var) in &t.offsets {
+    let supported = t.offsets.iter().filter_map(|&(di, dj, mean, var)| {
         let (i, j) = (ci + di, cj + dj);
-        if i < 0 || j < 0 || i >= nx || j >= ny {
-            continue;
-        }
-        support += 1;
-        let k = (i + nx * j) as usize;
-        let Some(background) = terms[k] else { continue };
-        covered += 1;
-        let o = &observed.cells[k];
-        for ch in 0..3 {
-            total += ln_normal(o.mean[ch], mean[ch], var[ch]);
-        }
-        total -= background;
-    }
-    if support == 0 || (covered as f64) < settings.min_coverage * support as f64 {
-        f64::NEG_INFINITY
-    } else {
-        total
-    }
+        (i >= 0 && j >= 0 && i < nx && j < ny).then(|| ((i + nx * j) as usize, mean, var))
+    });
+    tally(supported, observed, |k| terms[k], settings.min_coverage)
 }
 
 /// One candidate: correlation, orientation index, cell.

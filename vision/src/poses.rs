@@ -69,16 +69,12 @@ struct CellModel {
     var: [f64; 3],
 }
 
-fn cell_models(sums: &[Sums], depth: &DepthSettings) -> Vec<Option<CellModel>> {
-    sums.par_iter()
-        .map(|s| {
-            if s[0] < depth.min_count.max(1) {
-                return None;
-            }
-            let st = CellStats::from_sums(s, depth.sigma2_min);
-            Some(CellModel { mean: st.mean, var: st.var })
-        })
-        .collect()
+fn cell_model(s: &Sums, depth: &DepthSettings) -> Option<CellModel> {
+    if s[0] < depth.min_count.max(1) {
+        return None;
+    }
+    let st = CellStats::from_sums(s, depth.sigma2_min);
+    Some(CellModel { mean: st.mean, var: st.var })
 }
 
 /// A ray's log-likelihood at the continuous hit (x, y) in cell units: the cell Gaussians'
@@ -124,9 +120,20 @@ fn log_likelihood(models: &[Option<CellModel>], nx: usize, ny: usize, x: f64, y:
     -0.5 * total
 }
 
-/// Adds or removes a frame's rays on the plane.
-fn splat(sums: &mut [Sums], p: &PreparedFrame, nx: usize, ny: usize, add: bool) {
+/// Adds or removes a frame's rays on the plane and refreshes the Gaussians of the cells it
+/// touched.
+fn splat(
+    sums: &mut [Sums],
+    models: &mut [Option<CellModel>],
+    p: &PreparedFrame,
+    nx: usize,
+    ny: usize,
+    add: bool,
+    depth: &DepthSettings,
+) {
+    let mut touched = vec![];
     p.for_each_ray(nx, ny, |ray| {
+        touched.push(ray.cell);
         let s = &mut sums[ray.cell];
         let x = ray.ycc;
         let d = [1u64, u64::from(x[0]), u64::from(x[1]), u64::from(x[2])];
@@ -140,6 +147,11 @@ fn splat(sums: &mut [Sums], p: &PreparedFrame, nx: usize, ny: usize, add: bool) 
             }
         }
     });
+    touched.sort_unstable();
+    touched.dedup();
+    for c in touched {
+        models[c] = cell_model(&sums[c], depth);
+    }
 }
 
 /// The height whose plane wins the ML depth for the most cells of a sweep over `heights`
@@ -196,9 +208,10 @@ pub fn refine_poses(
         let pose_of = |f: usize, d: [f64; 3]| offset_pose(&recorded[f], &anchor, d);
         // Exact sums at the plane from every selected frame at its current pose.
         let mut sums: Vec<Sums> = vec![[0; 8]; grid.cells()];
+        let mut models: Vec<Option<CellModel>> = vec![None; grid.cells()];
         for (f, &i) in frames.iter().enumerate() {
             if let Some(p) = plan.prepare(view, i, &pose_of(f, delta[f]), surface, &mut report)? {
-                splat(&mut sums, &p, nx, ny, true);
+                splat(&mut sums, &mut models, &p, nx, ny, true, &depth);
             }
         }
         let mut order: Vec<usize> = (0..frames.len()).collect();
@@ -209,8 +222,7 @@ pub fn refine_poses(
                 progress.advance(1);
                 continue;
             };
-            splat(&mut sums, &current, nx, ny, false);
-            let models = cell_models(&sums, &depth);
+            splat(&mut sums, &mut models, &current, nx, ny, false, &depth);
             let objective = |d: [f64; 3]| -> f64 {
                 let mut skipped = RenderReport::default();
                 let Ok(Some(p)) = plan.prepare(view, i, &pose_of(f, d), surface, &mut skipped) else {
@@ -229,7 +241,7 @@ pub fn refine_poses(
             best = search(&objective, best, |c, a, b| [c[0] + a * 0.0000625, c[1] + b * 0.0000625, c[2]], 4, 4);
             delta[f] = best;
             if let Some(p) = plan.prepare(view, i, &pose_of(f, best), surface, &mut report)? {
-                splat(&mut sums, &p, nx, ny, true);
+                splat(&mut sums, &mut models, &p, nx, ny, true, &depth);
             }
             progress.advance(1);
         }

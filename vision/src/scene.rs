@@ -152,10 +152,10 @@ impl Shape {
     /// The radius of a vertical cylinder about the object's origin that holds the footprint.
     fn bound(&self) -> f64 {
         match self {
-            Shape::Boxes(boxes) => boxes
-                .iter()
-                .flat_map(|b| [b[0].hypot(b[2]), b[0].hypot(b[3]), b[1].hypot(b[2]), b[1].hypot(b[3])])
-                .fold(0.0, f64::max),
+            // A box's farthest corner: its largest |x| with its largest |y|.
+            Shape::Boxes(boxes) => {
+                boxes.iter().map(|b| b[0].abs().max(b[1].abs()).hypot(b[2].abs().max(b[3].abs()))).fold(0.0, f64::max)
+            }
             Shape::Cylinder { radius } | Shape::Dome { radius, .. } => *radius,
             Shape::HalfEllipsoid { semi } => semi[0].max(semi[1]),
         }

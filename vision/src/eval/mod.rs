@@ -146,19 +146,12 @@ pub fn run(options: &Options, progress: &dyn Progress) -> Vec<Row> {
     let chosen: Vec<&str> = TARGETS
         .iter()
         .copied()
-        .filter(|t| {
-            options.only.is_empty() || options.only.iter().any(|o| o == t || o.starts_with(t) && family(o) == *t)
-        })
+        .filter(|t| options.only.is_empty() || options.only.iter().any(|o| family(o) == *t))
         .collect();
     progress.start(&format!("vision eval ({} tier)", options.tier.name()), chosen.len() as u64);
     let mut rows = vec![];
-    let timing = std::env::var_os("BACK_EVAL_TIMES").is_some();
     for t in chosen {
-        let started = std::time::Instant::now();
         let mut got = run_target(t, &setup);
-        if timing {
-            eprintln!("{t}: {:.1} s", started.elapsed().as_secs_f64());
-        }
         // `--only T3m` keeps T3m alone.
         got.retain(|r| options.only.is_empty() || options.only.iter().any(|o| o == t || *o == r.id));
         rows.extend(got);

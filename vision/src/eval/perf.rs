@@ -66,7 +66,6 @@ pub fn t10(setup: &Setup) -> Vec<Row> {
     let settings = RenderSettings::default();
     let mut rows = vec![];
     // T10a: one plane, against the reference kernel in the same run.
-    let plan = RayPlan::new(&stream, &grid, &settings);
     let render_once = |stream: &Stream, settings: &RenderSettings| {
         let mut map = SumsMap::new(grid.clone());
         RayPlan::new(stream, &grid, settings)
@@ -88,7 +87,7 @@ pub fn t10(setup: &Setup) -> Vec<Row> {
             rays_ref as f64 / reference / 1e6
         ),
         "≤ 0.6 s",
-        secs <= 0.6 && plan.is_ok(),
+        secs <= 0.6 && result.is_ok(),
     ));
     // T10b: a 13-plane sweep with ML and marginal.
     let hs = planes(0.0, 0.12, 0.01).unwrap_or_default();

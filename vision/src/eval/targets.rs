@@ -263,6 +263,8 @@ pub fn reordered(stream: &Stream, order: &[usize]) -> Stream {
 /// Whether renders with 1, 2, 3 and 8 workers and with the frames forward, reversed and
 /// shuffled all give the same u64 sums: (worker counts agree, orders agree).
 pub fn determinism(stream: &Stream, grid: &GridSpec, settings: &RenderSettings) -> (bool, bool) {
+    // Every frame, whatever the cap, so that any order sees the same frames.
+    let settings = &RenderSettings { cap: stream.len().max(1), ..settings.clone() };
     let run = |s: &Stream, threads: usize| -> Option<SumsMap> {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().ok()?;
         pool.install(|| render(s, grid, FocalSurface::Height(0.0), settings, &NoProgress).ok().map(|r| r.0))
@@ -276,16 +278,9 @@ pub fn determinism(stream: &Stream, grid: &GridSpec, settings: &RenderSettings) 
     for k in (1..n).rev() {
         shuffled.swap(k, (uniform(7, k as u64) * (k + 1) as f64) as usize);
     }
-    // The frame order matters only if the render sees all of them (no stride from the cap).
-    let all = RenderSettings { cap: n.max(1), ..settings.clone() };
-    let orders = [forward, reversed, shuffled].iter().all(|o| {
-        let s = reordered(stream, o);
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(3).build();
-        pool.is_ok_and(|p| {
-            p.install(|| render(&s, grid, FocalSurface::Height(0.0), &all, &NoProgress))
-                .is_ok_and(|(m, _)| m.sums == reference.sums || settings.cap < n)
-        })
-    });
+    let orders = [forward, reversed, shuffled]
+        .iter()
+        .all(|o| run(&reordered(stream, o), 3).is_some_and(|m| m.sums == reference.sums));
     (workers, orders)
 }
 
