@@ -386,7 +386,8 @@ impl PreparedFrame<'_> {
 impl PreparedFrame<'_> {
     /// Calls `visit` for every usable ray whose pixel has u and v divisible by `step`, with its
     /// hit in cell units (cell (i, j) spans [i, i + 1) × [j, j + 1)) and its YCbCr bytes (pose
-    /// refinement's subsampled rays, which interpolate between cells).
+    /// refinement's subsampled rays, which interpolate between cells). Kept apart from
+    /// `for_each_ray`, whose contiguous inner loop is the render kernel's hot path.
     pub fn for_each_sampled_ray(&self, step: u32, mut visit: impl FnMut(f64, f64, &[u8])) {
         let step = step.max(1);
         let plan = &*self.plan;
