@@ -5,6 +5,7 @@
 pub mod calib;
 pub mod camera;
 pub mod color;
+pub mod compat;
 pub mod discrepancy;
 pub mod epi;
 pub mod error;
@@ -23,10 +24,13 @@ pub mod sweep;
 pub mod words;
 
 pub use camera::{CameraModel, FocalSurface, Iso3, RayGeometry};
+pub use compat::EinCompat;
 pub use error::{Result, VisionError};
 pub use grid::{CellStats, GridSpec, StatsMap, SumsMap};
 pub use render::{render, render_into, NoProgress, Progress, RenderReport, RenderSettings};
 pub use scene::{GroundTruth, Quality, ScanSpec, SceneSpec};
-pub use stream::{interpolate_pose, CameraFeed, FeedBatch, FeedImage, Frame, Mask, RecordStats, Stream};
+pub use stream::{
+    interpolate_pose, interpolate_pose_with, CameraFeed, FeedBatch, FeedImage, Frame, Mask, RecordStats, Stream,
+};
 pub use sweep::{planes, sweep, DepthRegisters, DepthRule, DepthSettings, MarginalWeight, SweepResult};
 pub use words::{VisionConfig, VisionPack};

@@ -5,7 +5,7 @@
 use back_vision::camera::{CameraModel, Iso3};
 use back_vision::grid::GridSpec;
 use back_vision::scene::{ee_pose, GroundTruth, Quality, ScanSpec, SceneSpec};
-use back_vision::{interpolate_pose, Stream};
+use back_vision::{interpolate_pose, interpolate_pose_with, EinCompat, Stream};
 use nalgebra::{Translation3, UnitQuaternion, Vector3};
 use std::sync::OnceLock;
 
@@ -23,6 +23,33 @@ fn poses_interpolate_with_the_correct_weights() {
     assert_eq!(interpolate_pose(&samples, 0.02, 0.1), None);
     assert_eq!(interpolate_pose(&samples, -0.01, 0.1), None);
     assert_eq!(interpolate_pose(&samples, 0.005, 0.001), None, "a gap wider than allowed");
+    // Under EinCompat, Ein's swapped weights.
+    let ein = interpolate_pose_with(&samples, 0.0025, 0.1, EinCompat::ALL.swapped_interpolation).unwrap();
+    assert!((ein.translation.x - 0.00075).abs() < 1e-15, "{}", ein.translation.x);
+}
+
+#[test]
+fn ein_compat_sets_eins_choices_and_restores_the_defaults() {
+    use back_vision::discrepancy::{DiscrepancyMode, DiscrepancySettings};
+    use back_vision::reflection::SuppressionMode;
+    use back_vision::{DepthSettings, MarginalWeight};
+    // §23 test 18: 13 camera depths ending at 0.2683, 12 by Ein's loop.
+    let z = EinCompat::default().camera_depths(0.3883, 0.12, 0.01).unwrap();
+    assert_eq!(z.len(), 13);
+    assert!((z[12] - 0.2683).abs() < 1e-15);
+    let ein = EinCompat::ALL.camera_depths(0.3883, 0.12, 0.01).unwrap();
+    assert_eq!(ein.len(), 12);
+    // The same planes less the last, with the loop's rounding.
+    assert!(ein.iter().zip(&z).all(|(a, b)| (a - b).abs() < 1e-12), "{ein:?}");
+    assert!(EinCompat::ALL.camera_depths(0.3883, 0.12, 0.0).is_err());
+    let (mut depth, mut change, mut glare) =
+        (DepthSettings::default(), DiscrepancySettings::default(), SuppressionMode::default());
+    EinCompat::ALL.apply(&mut depth, &mut change, &mut glare);
+    assert_eq!(depth.weight, MarginalWeight::Ein);
+    assert_eq!((change.mode, change.std_dev), (DiscrepancyMode::Point, [94.0, 4.0]));
+    assert_eq!(glare, SuppressionMode::Similar);
+    EinCompat::default().apply(&mut depth, &mut change, &mut glare);
+    assert_eq!((depth, change, glare), Default::default());
 }
 
 #[test]

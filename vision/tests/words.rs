@@ -362,3 +362,40 @@ fn reflections_labels_and_poses_go_through_the_words() {
         assert_eq!(image::open(d.join(f)).unwrap().to_rgb8().dimensions(), (251, 251));
     }
 }
+
+/// vision.md §18.1: a long word runs as a job; its machine keeps the word pending (with its job's
+/// token in the call stack) and takes new lines on top of it, and a failing job is the word's
+/// error with its arguments left on the stack.
+#[test]
+fn long_words_run_as_jobs_while_their_machine_takes_other_lines() {
+    use back_lang::Tick;
+    let d = scratch("jobs");
+    let (mut vm, _) = machine(&d);
+    assert_eq!(run(&mut vm, "\"ci_wrist\" lf.setCamera \"flat\" \"spiral 48\" 7 lf.synthStream pop"), None);
+    vm.submit("<t>", "0 lf.render lf.renderReport").unwrap();
+    let tick = vm.tick();
+    assert!(matches!(tick, Tick::Waiting(_)), "{tick:?}");
+    let calls: Vec<String> = vm.call_stack_display().iter().map(Value::repr).collect();
+    assert!(calls.iter().any(|c| c.contains("vision job")), "{calls:?}");
+    assert!(calls.iter().any(|c| c == "lf.render"), "{calls:?}");
+    // A line submitted while the render runs is done first, on top of it.
+    assert_eq!(run(&mut vm, "2 3 +"), None);
+    let s = stack(&vm);
+    assert_eq!(s.len(), 4, "{s:?}");
+    assert_eq!(s[0], "5");
+    assert_eq!(s[1], "48", "every frame used");
+    vm.clear_stacks();
+
+    // Thrown away while pending: the job still ends, and the next words find the state free.
+    vm.submit("<t>", "0.01 lf.render").unwrap();
+    assert!(matches!(vm.tick(), Tick::Waiting(_)));
+    vm.clear_stacks();
+    assert_eq!(run(&mut vm, "0 lf.render lf.renderReport"), None);
+    assert_eq!(stack(&vm)[0], "48");
+    vm.clear_stacks();
+
+    // A job that fails: the word's error, its argument back on the stack.
+    let e = run(&mut vm, "\"no-such-stream\" lf.loadStream").unwrap();
+    assert!(e.contains("`lf.loadStream`"), "{e}");
+    assert_eq!(stack(&vm), ["\"no-such-stream\""]);
+}

@@ -92,6 +92,11 @@ impl Frame {
 /// α = (t − t_j)/(t_{j+1} − t_j) on position and slerp along the shorter arc on rotation. `None`
 /// when t is outside the samples or the two are more than `max_gap` apart.
 pub fn interpolate_pose(samples: &[(f64, Iso3)], t: f64, max_gap: f64) -> Option<Iso3> {
+    interpolate_pose_with(samples, t, max_gap, false)
+}
+
+/// The same, or with Ein's swapped weights (`EinCompat`, §21.1): 1 − α in place of α.
+pub fn interpolate_pose_with(samples: &[(f64, Iso3)], t: f64, max_gap: f64, swapped_weights: bool) -> Option<Iso3> {
     let j = samples.partition_point(|(ts, _)| *ts <= t);
     if j == 0 {
         return None;
@@ -105,6 +110,7 @@ pub fn interpolate_pose(samples: &[(f64, Iso3)], t: f64, max_gap: f64) -> Option
         return None;
     }
     let a = (t - t0) / (t1 - t0);
+    let a = if swapped_weights { 1.0 - a } else { a };
     let pos = p0.translation.vector * (1.0 - a) + p1.translation.vector * a;
     let (q0, mut q1) = (p0.rotation, p1.rotation);
     if q0.coords.dot(&q1.coords) < 0.0 {

@@ -2,7 +2,7 @@
 //! poses; the recorder keeps the last 10 s of poses, interpolates each image's pose (or takes
 //! the one it came with), and appends good frames to the stream, counting every image it drops.
 
-use super::{interpolate_pose, Frame, Stream};
+use super::{interpolate_pose_with, Frame, Stream};
 use crate::camera::{CameraModel, Iso3};
 use std::collections::VecDeque;
 use std::sync::Arc;
@@ -66,6 +66,8 @@ pub struct Recorder {
     poses: VecDeque<(f64, Iso3)>,
     pending: Vec<FeedImage>,
     pub max_pose_gap: f64,
+    /// Ein's swapped interpolation weights (`EinCompat`).
+    pub swapped_weights: bool,
     pub stats: RecordStats,
 }
 
@@ -80,6 +82,7 @@ impl Recorder {
             poses: VecDeque::new(),
             pending: vec![],
             max_pose_gap: DEFAULT_MAX_POSE_GAP,
+            swapped_weights: false,
             stats: RecordStats::default(),
         }
     }
@@ -144,7 +147,8 @@ impl Recorder {
                     }
                     _ => {}
                 }
-                match interpolate_pose(self.poses.as_slices().0, image.t, self.max_pose_gap) {
+                match interpolate_pose_with(self.poses.as_slices().0, image.t, self.max_pose_gap, self.swapped_weights)
+                {
                     Some(p) => p,
                     None => {
                         self.stats.no_pose += 1;

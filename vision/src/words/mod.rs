@@ -5,6 +5,7 @@
 
 use crate::calib::{calibrate, chroma_sharpness, set_param, Param};
 use crate::camera::{CameraModel, FocalSurface};
+use crate::compat::EinCompat;
 use crate::discrepancy::{discrepancy, resample, Discrepancy, DiscrepancyMode, DiscrepancySettings};
 use crate::error::VisionError;
 use crate::grid::{CellStats, GridSpec, MapFile, ModelExtras, StatsMap, SumsMap, DEFAULT_MEMORY_LIMIT};
@@ -23,8 +24,11 @@ use crate::scene::{Quality, ScanSpec, SceneSpec};
 use crate::stream::{CameraFeed, LoadOptions, RecordStats, Recorder, Stream};
 use crate::sweep::{planes, sweep, DepthRule, DepthSettings, MarginalWeight, SweepResult};
 use back_lang::{Ctx, Registry, RegistryError, RuntimeError, Value, WordPack};
+use jobs::{inputs_of, run_long, run_now, Out, Prepare, Reply, SharedJobs, Work};
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
+
+mod jobs;
 
 /// Where relative paths resolve, the memory limit and the worker count.
 #[derive(Clone, Debug, PartialEq)]
@@ -90,6 +94,8 @@ pub struct VisionState {
     unobserved: Option<Vec<bool>>,
     /// The plane range of the last sweep, suppression or labelling (for the depth colormap).
     depth_range: Option<(f64, f64)>,
+    /// Which of Ein's behaviours to reproduce (`lf.setEinCompat`).
+    compat: EinCompat,
 }
 
 impl VisionState {
@@ -128,6 +134,7 @@ impl VisionState {
             glare: None,
             unobserved: None,
             depth_range: None,
+            compat: EinCompat::default(),
         }
     }
 
@@ -249,7 +256,14 @@ struct VisionWord {
     name: &'static str,
     effect: &'static str,
     doc: &'static str,
-    f: fn(&mut Ctx, &mut VisionState) -> Result<(), RuntimeError>,
+    run: Run,
+}
+
+/// How a word runs: at once on the machine, or as a job on the vision pool (`jobs`).
+#[derive(Clone, Copy)]
+enum Run {
+    Now(fn(&mut Ctx, &mut VisionState) -> Result<(), RuntimeError>),
+    Job(Prepare),
 }
 
 const fn w(
@@ -258,7 +272,17 @@ const fn w(
     doc: &'static str,
     f: fn(&mut Ctx, &mut VisionState) -> Result<(), RuntimeError>,
 ) -> VisionWord {
-    VisionWord { name, effect, doc, f }
+    VisionWord { name, effect, doc, run: Run::Now(f) }
+}
+
+/// A long word: `prepare` checks the arguments, its work runs on the pool.
+const fn job(name: &'static str, effect: &'static str, doc: &'static str, prepare: Prepare) -> VisionWord {
+    VisionWord { name, effect, doc, run: Run::Job(prepare) }
+}
+
+/// A `VisionError` as a job's message.
+fn msg(e: VisionError) -> String {
+    e.to_string()
 }
 
 /// The light-field words, installed with their shared state. Clones share that state, so the
@@ -266,11 +290,12 @@ const fn w(
 #[derive(Clone)]
 pub struct VisionPack {
     state: Shared,
+    jobs: SharedJobs,
 }
 
 impl VisionPack {
     pub fn new(config: VisionConfig) -> VisionPack {
-        VisionPack { state: Arc::new(Mutex::new(VisionState::new(config))) }
+        VisionPack { state: Arc::new(Mutex::new(VisionState::new(config))), jobs: SharedJobs::default() }
     }
 
     /// Makes a camera feed available to `lf.setCamera` under `id`.
@@ -287,9 +312,10 @@ impl VisionPack {
         }
     }
 
-    /// Drains the recording feed into the stream (the host calls this once per tick).
+    /// Drains the recording feed into the stream (the host calls this once per tick; while a job
+    /// holds the state, the feed waits for the next tick).
     pub fn pump(&self) {
-        if let Ok(mut s) = self.state.lock() {
+        if let Ok(mut s) = self.state.try_lock() {
             s.pump();
         }
     }
@@ -298,11 +324,11 @@ impl VisionPack {
 impl WordPack for VisionPack {
     fn install(&self, registry: &mut Registry) -> Result<(), RegistryError> {
         for word in WORDS {
-            let state = self.state.clone();
-            registry.word(word.name, word.effect).doc(word.doc).native(move |ctx| {
-                let mut s = state.lock().map_err(|_| ctx.error("the vision state was poisoned by an earlier panic"))?;
-                s.pump();
-                (word.f)(ctx, &mut s)
+            let (state, jobs) = (self.state.clone(), self.jobs.clone());
+            let inputs = inputs_of(word.effect);
+            registry.word(word.name, word.effect).doc(word.doc).native(move |ctx| match word.run {
+                Run::Now(f) => run_now(ctx, &state, inputs, f),
+                Run::Job(prepare) => run_long(ctx, &state, &jobs, word.name, inputs, prepare),
             })?;
         }
         registry.source("vision.back", RECIPES);
@@ -333,11 +359,17 @@ fn finite(ctx: &Ctx, what: &str, v: f64) -> Result<f64, RuntimeError> {
 
 /// A count argument: an Int in `lo..=hi`.
 fn count(ctx: &mut Ctx, what: &str, lo: i64, hi: i64) -> Result<i64, RuntimeError> {
+    let n = count_arg(ctx, what, lo, hi)?;
+    ctx.drop_args(1);
+    Ok(n)
+}
+
+/// The same without popping it.
+fn count_arg(ctx: &Ctx, what: &str, lo: i64, hi: i64) -> Result<i64, RuntimeError> {
     let n = ctx.check(1, "an integer", |a| a[0].as_int())?;
     if n < lo || n > hi {
         return Err(fail(ctx, VisionError::InvalidArgument(format!("{what} {n} is outside {lo}..={hi}"))));
     }
-    ctx.drop_args(1);
     Ok(n)
 }
 
@@ -372,7 +404,7 @@ fn set_camera(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
     Ok(())
 }
 
-fn synth_stream(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+fn synth_stream(ctx: &Ctx, s: &VisionState) -> Result<Work, RuntimeError> {
     let (scene, scan, seed) = ctx.check(3, "two strings and an integer", |a| match (&a[0], &a[1], &a[2]) {
         (Value::Str(x), Value::Str(y), Value::Int(z)) => Some((x.to_string(), y.to_string(), *z)),
         _ => None,
@@ -393,27 +425,27 @@ fn synth_stream(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> 
         ScanSpec::parse(&scan)
     }
     .map_err(|e| fail(ctx, e))?;
-    let cam = s.camera.clone().unwrap_or_else(CameraModel::baxter_wrist);
-    if s.stream.cameras.get(&cam.id).is_some_and(|c| *c != cam) {
-        return Err(fail(
-            ctx,
-            VisionError::InvalidArgument(format!("the stream's camera `{}` differs from the focused one", cam.id)),
-        ));
-    }
-    let (synth, _) = spec.scan(&cam, &scan, Quality::Standard, &s.grid).map_err(|e| fail(ctx, e))?;
-    ctx.drop_args(3);
-    let n = synth.len();
-    if !s.stream.cameras.contains_key(&cam.id) {
-        s.stream.add_camera(cam.clone()).map_err(|e| fail(ctx, e))?;
-    }
-    for (id, m) in synth.masks {
-        s.stream.masks.entry(id).or_insert(m);
-    }
-    for f in synth.frames {
-        s.stream.push(f).map_err(|e| fail(ctx, e))?;
-    }
-    ctx.push_int(n as i64);
-    Ok(())
+    Ok(Box::new(move |s: &mut VisionState| {
+        let cam = s.camera.clone().unwrap_or_else(CameraModel::baxter_wrist);
+        if s.stream.cameras.get(&cam.id).is_some_and(|c| *c != cam) {
+            return Err(format!("the stream's camera `{}` differs from the focused one", cam.id));
+        }
+        let (synth, _) = spec.scan(&cam, &scan, Quality::Standard, &s.grid).map_err(msg)?;
+        let n = synth.len();
+        // Checked before the stream changes, so that a failure adds nothing.
+        let mut stream = s.stream.clone();
+        if !stream.cameras.contains_key(&cam.id) {
+            stream.add_camera(cam.clone()).map_err(msg)?;
+        }
+        for (id, m) in synth.masks {
+            stream.masks.entry(id).or_insert(m);
+        }
+        for f in synth.frames {
+            stream.push(f).map_err(msg)?;
+        }
+        s.stream = stream;
+        Ok(Reply::default().push(Out::Int(n as i64)))
+    }))
 }
 
 fn set_grid(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
@@ -439,16 +471,17 @@ fn set_table_z(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
     Ok(())
 }
 
-fn render_plane(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+fn render_plane(ctx: &Ctx, _: &VisionState) -> Result<Work, RuntimeError> {
     let h = ctx.check(1, "a number", |a| a[0].as_f64())?;
     finite(ctx, "the plane height", h)?;
-    let (map, report) =
-        render(&s.stream, &s.grid, FocalSurface::Height(h), &s.render, &*s.progress).map_err(|e| fail(ctx, e))?;
-    ctx.drop_args(1);
-    warn(ctx, &report.warnings);
-    s.observed = Observed::Sums(map);
-    s.report = Some(report);
-    Ok(())
+    Ok(Box::new(move |s: &mut VisionState| {
+        let (map, report) =
+            render(&s.stream, &s.grid, FocalSurface::Height(h), &s.render, &*s.progress).map_err(msg)?;
+        let reply = Reply::warnings(report.warnings.clone());
+        s.observed = Observed::Sums(map);
+        s.report = Some(report);
+        Ok(reply)
+    }))
 }
 
 fn render_report(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
@@ -459,22 +492,19 @@ fn render_report(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError>
     Ok(())
 }
 
-fn focus_sweep(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
-    let [lo, hi, dh] = ctx.check(3, "three numbers", |a| Some([a[0].as_f64()?, a[1].as_f64()?, a[2].as_f64()?]))?;
-    let hs = planes(lo, hi, dh).map_err(|e| fail(ctx, e))?;
-    let mut r =
-        sweep(&s.stream, &s.grid, &hs, &s.render, s.depth, s.keep_stack, &*s.progress).map_err(|e| fail(ctx, e))?;
-    ctx.drop_args(3);
-    if let Some(stack) = r.stack.take() {
-        s.depth_stack = stack;
-    }
-    let mut warnings: Vec<String> = r.reports.iter().flat_map(|r| r.warnings.clone()).collect();
-    warnings.dedup();
-    warn(ctx, &warnings);
-    ctx.push_int(hs.len() as i64);
-    s.depth_range = range_of(&hs);
-    s.sweep = Some(r);
-    Ok(())
+fn focus_sweep(ctx: &Ctx, _: &VisionState) -> Result<Work, RuntimeError> {
+    let hs = plane_args(ctx)?;
+    Ok(Box::new(move |s: &mut VisionState| {
+        let mut r = sweep(&s.stream, &s.grid, &hs, &s.render, s.depth, s.keep_stack, &*s.progress).map_err(msg)?;
+        if let Some(stack) = r.stack.take() {
+            s.depth_stack = stack;
+        }
+        let mut warnings: Vec<String> = r.reports.iter().flat_map(|r| r.warnings.clone()).collect();
+        warnings.dedup();
+        s.depth_range = range_of(&hs);
+        s.sweep = Some(r);
+        Ok(Reply::warnings(warnings).push(Out::Int(hs.len() as i64)))
+    }))
 }
 
 /// The first and last plane.
@@ -488,17 +518,18 @@ fn plane_args(ctx: &Ctx) -> Result<Vec<f64>, RuntimeError> {
     planes(lo, hi, dh).map_err(|e| fail(ctx, e))
 }
 
-fn suppress_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+fn suppress_word(ctx: &Ctx, _: &VisionState) -> Result<Work, RuntimeError> {
     let hs = plane_args(ctx)?;
-    let r = suppress_reflections(&s.stream, &s.grid, &hs, &s.render, s.depth, s.glare_mode, &*s.progress)
-        .map_err(|e| fail(ctx, e))?;
-    ctx.drop_args(3);
-    ctx.push_int(r.second_pass_cells as i64);
-    s.observed = Observed::Sums(r.map);
-    s.glare = Some(r.winner);
-    s.depth_range = range_of(&hs);
-    s.sweep = Some(r.first);
-    Ok(())
+    Ok(Box::new(move |s: &mut VisionState| {
+        let r = suppress_reflections(&s.stream, &s.grid, &hs, &s.render, s.depth, s.glare_mode, &*s.progress)
+            .map_err(msg)?;
+        let reply = Reply::default().push(Out::Int(r.second_pass_cells as i64));
+        s.observed = Observed::Sums(r.map);
+        s.glare = Some(r.winner);
+        s.depth_range = range_of(&hs);
+        s.sweep = Some(r.first);
+        Ok(reply)
+    }))
 }
 
 /// The top value, a String naming one of `options`, as its value (not yet popped); otherwise
@@ -539,32 +570,32 @@ fn save_unobserved(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeErro
     Ok(())
 }
 
-fn label_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+fn label_word(ctx: &Ctx, _: &VisionState) -> Result<Work, RuntimeError> {
     let hs = plane_args(ctx)?;
-    let settings = LabelSettings { memory_limit: s.config.memory_limit, ..LabelSettings::default() };
-    let r =
-        label_rays(&s.stream, &s.grid, &hs, &s.render, s.depth, settings, &*s.progress).map_err(|e| fail(ctx, e))?;
-    ctx.drop_args(3);
-    let first = r.restarts.into_iter().next().ok_or_else(|| ctx.error("labelling ran no restart"))?;
-    ctx.push_double(first.changed.last().copied().unwrap_or(0.0));
-    s.observed = Observed::Sums(first.map);
-    s.unobserved = Some(first.unobserved);
-    s.depth_range = range_of(&hs);
-    Ok(())
+    Ok(Box::new(move |s: &mut VisionState| {
+        let settings = LabelSettings { memory_limit: s.config.memory_limit, ..LabelSettings::default() };
+        let r = label_rays(&s.stream, &s.grid, &hs, &s.render, s.depth, settings, &*s.progress).map_err(msg)?;
+        let first = r.restarts.into_iter().next().ok_or("labelling ran no restart")?;
+        let reply = Reply::default().push(Out::Double(first.changed.last().copied().unwrap_or(0.0)));
+        s.observed = Observed::Sums(first.map);
+        s.unobserved = Some(first.unobserved);
+        s.depth_range = range_of(&hs);
+        Ok(reply)
+    }))
 }
 
-fn refine_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+fn refine_word(ctx: &Ctx, _: &VisionState) -> Result<Work, RuntimeError> {
     let (h, sweeps) = ctx.check(2, "a number and an integer", |a| Some((a[0].as_f64()?, a[1].as_int()?)))?;
     finite(ctx, "the plane height", h)?;
     if !(0..=100).contains(&sweeps) {
         return Err(fail(ctx, VisionError::InvalidArgument(format!("the sweep count {sweeps} is outside 0..=100"))));
     }
-    let settings = RefineSettings { sweeps: sweeps as usize, ..RefineSettings::default() };
-    let r = refine_poses(&mut s.stream, &s.grid, h, &s.render, s.depth, settings, &*s.progress)
-        .map_err(|e| fail(ctx, e))?;
-    ctx.drop_args(2);
-    ctx.push_double(r.rms_xy);
-    Ok(())
+    Ok(Box::new(move |s: &mut VisionState| {
+        let settings = RefineSettings { sweeps: sweeps as usize, ..RefineSettings::default() };
+        let VisionState { stream, grid, render, depth, progress, .. } = s;
+        let r = refine_poses(stream, grid, h, render, *depth, settings, &**progress).map_err(msg)?;
+        Ok(Reply::default().push(Out::Double(r.rms_xy)))
+    }))
 }
 
 fn last_sweep<'a>(ctx: &Ctx, s: &'a VisionState) -> Result<&'a SweepResult, RuntimeError> {
@@ -690,25 +721,37 @@ fn update_discrepancy(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeE
 }
 
 /// The best placement of `models` (indices) in the scene as it stands.
-fn best_of(ctx: &Ctx, s: &VisionState, models: &[usize]) -> Result<Option<(usize, Located)>, RuntimeError> {
-    let (observed, predicted, density) = scene_maps(ctx, s)?;
-    let chosen: Vec<&ObjectModel> = models.iter().map(|&k| &s.models[k]).collect();
-    let best =
-        classify(&chosen, &observed, &predicted, &density, &s.model_settings(), &s.change).map_err(|e| fail(ctx, e))?;
+fn best_of(s: &VisionState, models: &[usize]) -> Result<Option<(usize, Located)>, String> {
+    let (observed, predicted, density) = scene_maps_of(s)?;
+    let chosen: Vec<&ObjectModel> = models.iter().filter_map(|&k| s.models.get(k)).collect();
+    let best = classify(&chosen, &observed, &predicted, &density, &s.model_settings(), &s.change).map_err(msg)?;
     Ok(best.map(|(i, l)| (models[i], l)))
 }
 
 /// Adds the best of `models` if its score is positive; recomposes and updates the discrepancy.
-fn predict_best(ctx: &Ctx, s: &mut VisionState, models: &[usize]) -> Result<bool, RuntimeError> {
-    match best_of(ctx, s, models)? {
+fn predict_best(s: &mut VisionState, models: &[usize]) -> Result<bool, String> {
+    match best_of(s, models)? {
         Some((k, l)) if l.score > 0.0 => {
             s.placed.push(PlacedModel { model: k, pose: l });
-            s.compose().ok_or_else(|| ctx.error("there is no background (use sceneSetBackgroundFromObserved)"))?;
-            s.update_discrepancy().map_err(|e| fail(ctx, e))?;
+            s.compose().ok_or("there is no background (use sceneSetBackgroundFromObserved)")?;
+            s.update_discrepancy().map_err(msg)?;
             Ok(true)
         }
         _ => Ok(false),
     }
+}
+
+/// Greedy scene inference (§11.4) as a job: at most `max` objects.
+fn infer_scene(ctx: &Ctx, _: &VisionState) -> Result<Work, RuntimeError> {
+    let max = count_arg(ctx, "the object limit", 0, 1000)? as usize;
+    Ok(Box::new(move |s: &mut VisionState| {
+        let all: Vec<usize> = (0..s.models.len()).collect();
+        let mut added = 0;
+        while added < max && predict_best(s, &all)? {
+            added += 1;
+        }
+        Ok(Reply::default().push(Out::Int(added as i64)))
+    }))
 }
 
 fn focused_model(ctx: &Ctx, s: &VisionState) -> Result<usize, RuntimeError> {
@@ -838,23 +881,24 @@ fn scene_init_from_ee_pose(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), Run
     Ok(())
 }
 
-fn camera_depth_render(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+fn camera_depth_render(ctx: &Ctx, _: &VisionState) -> Result<Work, RuntimeError> {
     let (stride, z) = ctx.check(2, "an integer and a number", |a| Some((a[0].as_int()?, a[1].as_f64()?)))?;
     if stride < 1 {
         return Err(fail(ctx, VisionError::InvalidArgument(format!("the stride must be at least 1, not {stride}"))));
     }
-    let settings = RenderSettings { stride: stride as usize, ..s.render.clone() };
-    let mut map = match &s.observed {
-        Observed::Sums(m) => m.clone(),
-        Observed::Stats(_) => SumsMap::new(s.grid.clone()),
-    };
-    let report = crate::render::render_into(&mut map, &s.stream, FocalSurface::CameraDepth(z), &settings, &NoProgress)
-        .map_err(|e| fail(ctx, e))?;
-    ctx.drop_args(2);
-    warn(ctx, &report.warnings);
-    s.observed = Observed::Sums(map);
-    s.report = Some(report);
-    Ok(())
+    Ok(Box::new(move |s: &mut VisionState| {
+        let settings = RenderSettings { stride: stride as usize, ..s.render.clone() };
+        let mut map = match &s.observed {
+            Observed::Sums(m) => m.clone(),
+            Observed::Stats(_) => SumsMap::new(s.grid.clone()),
+        };
+        let surface = FocalSurface::CameraDepth(z);
+        let report = crate::render::render_into(&mut map, &s.stream, surface, &settings, &NoProgress).map_err(msg)?;
+        let reply = Reply::warnings(report.warnings.clone());
+        s.observed = Observed::Sums(map);
+        s.report = Some(report);
+        Ok(reply)
+    }))
 }
 
 fn push_onto_depth_stack(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
@@ -884,9 +928,12 @@ fn stack_registers(ctx: &Ctx, s: &VisionState) -> Result<crate::sweep::DepthRegi
 
 /// The observed, predicted and density maps a capture or a search needs.
 fn scene_maps(ctx: &Ctx, s: &VisionState) -> Result<(StatsMap, StatsMap, Vec<f64>), RuntimeError> {
-    let d = last_discrepancy(ctx, s)?;
-    let predicted =
-        s.predicted.clone().ok_or_else(|| ctx.error("there is no predicted map (use sceneComposePredictedMap)"))?;
+    scene_maps_of(s).map_err(|m| ctx.error(m))
+}
+
+fn scene_maps_of(s: &VisionState) -> Result<(StatsMap, StatsMap, Vec<f64>), String> {
+    let d = s.discrepancy.as_ref().ok_or("no discrepancy has been computed (use sceneUpdateDiscrepancy)")?;
+    let predicted = s.predicted.clone().ok_or("there is no predicted map (use sceneComposePredictedMap)")?;
     Ok((s.observed_stats(), predicted, d.density.clone()))
 }
 
@@ -915,33 +962,34 @@ fn model_named<'a>(ctx: &Ctx, s: &'a VisionState, name: &str) -> Result<&'a Obje
         .ok_or_else(|| fail(ctx, VisionError::UnknownModel { name: name.to_string() }))
 }
 
-/// Pushes a found pose in the base frame and its score ((0, 0, 0, −∞) when nothing was found).
-fn push_located(ctx: &mut Ctx, s: &VisionState, l: &Located) {
+/// A found pose in the base frame and its score ((0, 0, 0, −∞) when nothing was found).
+fn located(reply: Reply, s: &VisionState, l: &Located) -> Reply {
     let (x, y, t) = if l.score == f64::NEG_INFINITY { (0.0, 0.0, 0.0) } else { s.to_base(l) };
-    for v in [x, y, t, l.score] {
-        ctx.push_double(v);
-    }
+    [x, y, t, l.score].into_iter().fold(reply, |r, v| r.push(Out::Double(v)))
 }
 
-fn localize_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+fn localize_word(ctx: &Ctx, s: &VisionState) -> Result<Work, RuntimeError> {
     let name = str_arg(ctx)?;
-    let m = model_named(ctx, s, &name)?;
-    let (observed, predicted, density) = scene_maps(ctx, s)?;
-    let l = localize(m, &observed, &predicted, &density, &s.model_settings(), &s.change).map_err(|e| fail(ctx, e))?;
-    ctx.drop_args(1);
-    push_located(ctx, s, &l);
-    Ok(())
+    model_named(ctx, s, &name)?;
+    scene_maps(ctx, s)?;
+    Ok(Box::new(move |s: &mut VisionState| {
+        let m = s.models.iter().find(|m| m.name == name).ok_or_else(|| msg(VisionError::UnknownModel { name }))?;
+        let (observed, predicted, density) = scene_maps_of(s)?;
+        let l = localize(m, &observed, &predicted, &density, &s.model_settings(), &s.change).map_err(msg)?;
+        Ok(located(Reply::default(), s, &l))
+    }))
 }
 
-fn classify_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+fn classify_word(ctx: &Ctx, s: &VisionState) -> Result<Work, RuntimeError> {
     if s.models.is_empty() {
         return Err(fail(ctx, VisionError::UnknownModel { name: "(no model is loaded)".into() }));
     }
-    let all: Vec<usize> = (0..s.models.len()).collect();
-    let Some((k, l)) = best_of(ctx, s, &all)? else { return Ok(()) };
-    ctx.push(Value::str(s.models[k].name.clone()));
-    push_located(ctx, s, &l);
-    Ok(())
+    scene_maps(ctx, s)?;
+    Ok(Box::new(move |s: &mut VisionState| {
+        let all: Vec<usize> = (0..s.models.len()).collect();
+        let Some((k, l)) = best_of(s, &all)? else { return Ok(Reply::default()) };
+        Ok(located(Reply::default().push(Out::Str(s.models[k].name.clone())), s, &l))
+    }))
 }
 
 fn score_at_pose(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
@@ -999,7 +1047,7 @@ fn class_stream_dir(ctx: &Ctx, s: &VisionState) -> Result<PathBuf, RuntimeError>
 }
 
 /// The §13 objective of a map: mean var_Cb + var_Cr over cells with at least 40 rays.
-fn calibrate_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+fn calibrate_word(ctx: &Ctx, s: &VisionState) -> Result<Work, RuntimeError> {
     let (name, centre, step, steps) = ctx.check(4, "a string, two numbers and an integer", |a| match &a[0] {
         Value::Str(n) => Some((n.to_string(), a[1].as_f64()?, a[2].as_f64()?, a[3].as_int()?)),
         _ => None,
@@ -1019,24 +1067,24 @@ fn calibrate_word(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError
     if steps < 1 {
         return Err(fail(ctx, VisionError::InvalidArgument(format!("a search needs at least 1 step, not {steps}"))));
     }
-    let (best, m) = calibrate(
-        &s.stream,
-        &cam,
-        param,
-        s.crop,
-        [centre, step],
-        steps as usize,
-        &s.grid,
-        &s.render,
-        s.depth.sigma2_min,
-    )
-    .map_err(|e| fail(ctx, e))?;
-    let crop = s.crop;
-    s.update_camera(|c| set_param(c, param, best, crop)).map_err(|e| fail(ctx, e))?;
-    ctx.drop_args(4);
-    ctx.push_double(best);
-    ctx.push_double(m);
-    Ok(())
+    Ok(Box::new(move |s: &mut VisionState| {
+        let grid_search = [centre, step];
+        let (best, m) = calibrate(
+            &s.stream,
+            &cam,
+            param,
+            s.crop,
+            grid_search,
+            steps as usize,
+            &s.grid,
+            &s.render,
+            s.depth.sigma2_min,
+        )
+        .map_err(msg)?;
+        let crop = s.crop;
+        s.update_camera(|c| set_param(c, param, best, crop)).map_err(msg)?;
+        Ok(Reply::default().push(Out::Double(best)).push(Out::Double(m)))
+    }))
 }
 
 /// A camera setter: the value is checked by the camera's validation before anything changes.
@@ -1173,7 +1221,9 @@ fn start_recording(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeErro
         Some(_) => {}
         None => s.stream.add_camera(cam).map_err(|e| fail(ctx, e))?,
     }
-    s.recorder = Some(Recorder::start(feed));
+    let mut recorder = Recorder::start(feed);
+    recorder.swapped_weights = s.compat.swapped_interpolation;
+    s.recorder = Some(recorder);
     Ok(())
 }
 
@@ -1183,38 +1233,38 @@ fn stop_recording(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError
     Ok(())
 }
 
-fn save_stream(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
-    let dir = file_arg(ctx, s)?;
-    s.stream.save(&dir).map_err(|e| fail(ctx, e))?;
-    ctx.drop_args(1);
-    Ok(())
+fn save_stream(ctx: &Ctx, s: &VisionState) -> Result<Work, RuntimeError> {
+    let dir = s.path(&str_arg(ctx)?);
+    Ok(Box::new(move |s: &mut VisionState| {
+        s.stream.save(&dir).map_err(msg)?;
+        Ok(Reply::default())
+    }))
 }
 
 /// `lf.loadStream` (replace) and `lf.appendStream` (extend).
-fn load_stream(ctx: &mut Ctx, s: &mut VisionState, append: bool) -> Result<(), RuntimeError> {
-    let dir = file_arg(ctx, s)?;
-    let loaded = Stream::load(&dir, LoadOptions::default()).map_err(|e| fail(ctx, e))?;
-    let mut stream = if append { s.stream.clone() } else { Stream::new() };
-    for (id, cam) in &loaded.stream.cameras {
-        if stream.cameras.get(id).is_some_and(|c| c != cam) {
-            return Err(ctx.error(format!("camera `{id}` of {} differs from the stream's", dir.display())));
+fn load_stream(ctx: &Ctx, s: &VisionState, append: bool) -> Result<Work, RuntimeError> {
+    let dir = s.path(&str_arg(ctx)?);
+    Ok(Box::new(move |s: &mut VisionState| {
+        let loaded = Stream::load(&dir, LoadOptions::default()).map_err(msg)?;
+        let mut stream = if append { s.stream.clone() } else { Stream::new() };
+        for (id, cam) in &loaded.stream.cameras {
+            if stream.cameras.get(id).is_some_and(|c| c != cam) {
+                return Err(format!("camera `{id}` of {} differs from the stream's", dir.display()));
+            }
+            stream.cameras.insert(id.clone(), cam.clone());
         }
-        stream.cameras.insert(id.clone(), cam.clone());
-    }
-    for (id, m) in loaded.stream.masks {
-        stream.masks.entry(id).or_insert(m);
-    }
-    let good = loaded.stream.frames.len();
-    for f in loaded.stream.frames {
-        stream.push(f).map_err(|e| fail(ctx, e))?;
-    }
-    ctx.drop_args(1);
-    let lines: Vec<String> = loaded.problems.iter().map(ToString::to_string).collect();
-    warn(ctx, &lines);
-    s.stream = stream;
-    ctx.push_int(good as i64);
-    ctx.push_int(loaded.problems.iter().filter(|p| !p.is_note()).count() as i64);
-    Ok(())
+        for (id, m) in loaded.stream.masks {
+            stream.masks.entry(id).or_insert(m);
+        }
+        let good = loaded.stream.frames.len();
+        for f in loaded.stream.frames {
+            stream.push(f).map_err(msg)?;
+        }
+        s.stream = stream;
+        let lines: Vec<String> = loaded.problems.iter().map(ToString::to_string).collect();
+        let bad = loaded.problems.iter().filter(|p| !p.is_note()).count();
+        Ok(Reply::warnings(lines).push(Out::Int(good as i64)).push(Out::Int(bad as i64)))
+    }))
 }
 
 /// The aperture and baffle setters: which setting (0 rows, 1 columns) of which window.
@@ -1230,7 +1280,7 @@ fn set_window(ctx: &mut Ctx, s: &mut VisionState, baffle: bool, axis: usize) -> 
 
 const WORDS: &[VisionWord] = &[
     w("lf.setCamera", "( \"id\" -- )", "focus a camera: one of the stream's, or a preset (baxter_wrist, ci_wrist)", set_camera),
-    w(
+    job(
         "lf.synthStream",
         "( \"scene\" \"scan\" seed -- n )",
         "append a synthetic scan (Standard quality) seen by the focused camera (else baxter_wrist); scene = flat, calib, objects10, an object name or a .json scene file; scan = \"spiral N\", \"line N\", \"point N\" or a .json scan file; pushes the frames added",
@@ -1291,9 +1341,9 @@ const WORDS: &[VisionWord] = &[
         c.drop_args(2);
         Ok(())
     }),
-    w("lf.saveStream", "( \"dir\" -- )", "write the stream as a folder (index and PNG frames); the folder must be new or empty", save_stream),
-    w("lf.loadStream", "( \"dir\" -- nGood nBad )", "replace the stream by the one in a folder; frames loaded and problems (each printed)", |c, s| load_stream(c, s, false)),
-    w("lf.appendStream", "( \"dir\" -- nGood nBad )", "add the frames of a stream folder to the current stream", |c, s| load_stream(c, s, true)),
+    job("lf.saveStream", "( \"dir\" -- )", "write the stream as a folder (index and PNG frames); the folder must be new or empty", save_stream),
+    job("lf.loadStream", "( \"dir\" -- nGood nBad )", "replace the stream by the one in a folder; frames loaded and problems (each printed)", |c, s| load_stream(c, s, false)),
+    job("lf.appendStream", "( \"dir\" -- nGood nBad )", "add the frames of a stream folder to the current stream", |c, s| load_stream(c, s, true)),
     w(
         "lf.setGrid",
         "( cell extentX extentY cx cy -- )",
@@ -1336,25 +1386,36 @@ const WORDS: &[VisionWord] = &[
         Ok(())
     }),
     w("sceneRecalculateObservedMusAndSigmas", "( -- )", "no-op: statistics are computed on demand", |_, _| Ok(())),
-    w("lf.render", "( h -- )", "clear the observed map and render the plane h metres above the table", render_plane),
+    job("lf.render", "( h -- )", "clear the observed map and render the plane h metres above the table", render_plane),
     w("lf.renderReport", "( -- used skipped raysInMap )", "the last render's frames used and skipped, and rays on the map", render_report),
-    w("lf.suppressReflections", "( hLow hHigh dh -- nPass2 )", "reflection suppression (§12): a second sweep without the rays that look like the first map's highlights (or, in the similar mode, with only those); observed := the result; pushes the cells won by the second pass", suppress_word),
+    job("lf.suppressReflections", "( hLow hHigh dh -- nPass2 )", "reflection suppression (§12): a second sweep without the rays that look like the first map's highlights (or, in the similar mode, with only those); observed := the result; pushes the cells won by the second pass", suppress_word),
     w("lf.setGlareKeep", "( \"dissimilar\"|\"similar\" -- )", "which rays reflection suppression keeps: dissimilar (the dissertation, default) or similar (Ein)", set_glare_keep),
     w("lf.saveGlareMask", "( \"file.png\" -- )", "the last suppression's winners: grey 64 where the first pass won, 255 where the second did", save_glare_mask),
-    w("lf.labelRays", "( hLow hHigh dh -- changedFraction )", "ray labelling by hard EM over the planes (§14); observed := each cell's mode plane; pushes the last fraction of rays that changed label", label_word),
+    job("lf.labelRays", "( hLow hHigh dh -- changedFraction )", "ray labelling by hard EM over the planes (§14); observed := each cell's mode plane; pushes the last fraction of rays that changed label", label_word),
     w("lf.saveUnobserved", "( \"file.png\" -- )", "the last labelling's unobserved cells: 255 where nothing terminates, else 0", save_unobserved),
-    w("lf.refinePoses", "( h sweeps -- rms )", "re-estimate each frame's in-plane pose against the plane at height h (§15); pushes the RMS translation offset in metres", refine_word),
+    job("lf.refinePoses", "( h sweeps -- rms )", "re-estimate each frame's in-plane pose against the plane at height h (§15); pushes the RMS translation offset in metres", refine_word),
     w("lf.resetPoses", "( -- )", "put every refined frame back at its recorded pose", |_, s| {
         reset_poses(&mut s.stream);
         Ok(())
     }),
-    w("lf.sweep", "( hLow hHigh dh -- k )", "focus sweep over the planes hLow, hLow + dh, …, hHigh; computes ML and marginal depth; pushes the plane count", focus_sweep),
+    job("lf.sweep", "( hLow hHigh dh -- k )", "focus sweep over the planes hLow, hLow + dh, …, hHigh; computes ML and marginal depth; pushes the plane count", focus_sweep),
     w("lf.depthML", "( -- )", "observed := the last sweep's maximum-likelihood depth map", depth_ml),
     w("lf.depthMarginal", "( -- )", "observed := the last sweep's marginal depth map", depth_marginal),
     w("lf.setKeepStack", "( b -- )", "with a true value, each sweep leaves its planes on the depth stack", |c, s| {
         let v = c.check(1, "a value", |a| Some(a[0].clone()))?;
         c.drop_args(1);
         s.keep_stack = v.truthy();
+        Ok(())
+    }),
+    w("lf.setEinCompat", "( b -- )", "with a true value, reproduce Ein where the spec marks a difference † (swapped pose interpolation while recording, similar-ray glare, 1/√E marginal weights, naive Bayes with s_Y 94); false restores the defaults", |c, s| {
+        let on = c.check(1, "a value", |a| Some(a[0].truthy()))?;
+        c.drop_args(1);
+        s.compat = if on { EinCompat::ALL } else { EinCompat::default() };
+        let compat = s.compat;
+        compat.apply(&mut s.depth, &mut s.change, &mut s.glare_mode);
+        if let Some(r) = s.recorder.as_mut() {
+            r.swapped_weights = compat.swapped_interpolation;
+        }
         Ok(())
     }),
     w("lf.setMemoryLimit", "( MiB -- )", "the memory limit grids and renders are checked against", |c, s| {
@@ -1394,7 +1455,7 @@ const WORDS: &[VisionWord] = &[
         init_grid(c, s, 0.0025, 901, 901, anchor_at(0.0, 0.0, s.table_z, 0.0))
     }),
     w("sceneInitFromEePoseScaleDimensions", "( cell nx ny pose -- )", "grid anchored under an EE pose (its x, y and yaw; z = table z)", scene_init_from_ee_pose),
-    w("sceneUpdateObservedFromStreamBufferAtZNoRecalcAll", "( stride z -- )", "add a render at camera depth z (Ein's plane) of every stride-th frame to the observed map", camera_depth_render),
+    job("sceneUpdateObservedFromStreamBufferAtZNoRecalcAll", "( stride z -- )", "add a render at camera depth z (Ein's plane) of every stride-th frame to the observed map", camera_depth_render),
     w("scenePushOntoDepthStack", "( -- )", "push a copy of the observed map (one plane's render) onto the depth stack", push_onto_depth_stack),
     w("sceneClearDepthStack", "( -- )", "empty the depth stack", |_, s| {
         s.depth_stack.clear();
@@ -1478,27 +1539,18 @@ const WORDS: &[VisionWord] = &[
         s.model_settings.classification_mode = count(c, "the classification mode", 0, 1)? as u8;
         Ok(())
     }),
-    w("lf.localize", "( \"name\" -- x y theta score )", "the best base-frame pose of a model in the scene ((0, 0, 0, −∞) without candidates)", localize_word),
-    w("lf.classify", "( -- \"name\" x y theta score )", "the model that scores best, and its pose", classify_word),
+    job("lf.localize", "( \"name\" -- x y theta score )", "the best base-frame pose of a model in the scene ((0, 0, 0, −∞) without candidates)", localize_word),
+    job("lf.classify", "( -- \"name\" x y theta score )", "the model that scores best, and its pose", classify_word),
     w("sceneScoreObjectAtPose", "( x y theta -- score )", "the score of the focused class's model at a base-frame pose", score_at_pose),
     w("scenePredictFocusedObject", "( -- )", "add the focused class's best placement if its score is positive", |c, s| {
         let k = focused_model(c, s)?;
-        predict_best(c, s, &[k]).map(|_| ())
+        predict_best(s, &[k]).map(|_| ()).map_err(|m| c.error(m))
     }),
     w("scenePredictBestObject", "( -- )", "add the best placement of any model if its score is positive", |c, s| {
         let all: Vec<usize> = (0..s.models.len()).collect();
-        predict_best(c, s, &all).map(|_| ())
+        predict_best(s, &all).map(|_| ()).map_err(|m| c.error(m))
     }),
-    w("lf.inferScene", "( maxObjects -- n )", "greedy scene inference: add the best object while its score is positive; pushes how many were added", |c, s| {
-        let max = count(c, "the object limit", 0, 1000)? as usize;
-        let all: Vec<usize> = (0..s.models.len()).collect();
-        let mut added = 0;
-        while added < max && predict_best(c, s, &all)? {
-            added += 1;
-        }
-        c.push_int(added as i64);
-        Ok(())
-    }),
+    job("lf.inferScene", "( maxObjects -- n )", "greedy scene inference: add the best object while its score is positive; pushes how many were added", infer_scene),
     w("sceneAddPredictedFocusedObject", "( x y theta -- )", "place the focused class's model at a base-frame pose", |c, s| {
         let [x, y, theta] = c.check(3, "three numbers", |a| Some([a[0].as_f64()?, a[1].as_f64()?, a[2].as_f64()?]))?;
         for (what, v) in [("x", x), ("y", y), ("theta", theta)] {
@@ -1555,7 +1607,7 @@ const WORDS: &[VisionWord] = &[
         s.stream = loaded.stream;
         Ok(())
     }),
-    w("lf.calibrate", "( \"param\" centre step steps -- best objective )", "grid search of a focused-camera parameter (muX, muY, kappaX, kappaY, centerX, centerY) for the sharpest table; the camera keeps the best value", calibrate_word),
+    job("lf.calibrate", "( \"param\" centre step steps -- best objective )", "grid search of a focused-camera parameter (muX, muY, kappaX, kappaY, centerX, centerY) for the sharpest table; the camera keeps the best value", calibrate_word),
     w("setCameraMuX", "( v -- )", "the focused camera's μx", |c, s| camera_setter(c, s, |m, v, _| m.mu[0] = v)),
     w("setCameraMuY", "( v -- )", "the focused camera's μy", |c, s| camera_setter(c, s, |m, v, _| m.mu[1] = v)),
     w("setCameraKappaX", "( v -- )", "the focused camera's κx", |c, s| camera_setter(c, s, |m, v, _| m.kappa[0] = v)),
