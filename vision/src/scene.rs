@@ -73,16 +73,44 @@ fn value_noise(seed: u64, salt: u64, x: f64, y: f64) -> [f64; 3] {
     let (fx, fy) = (x.floor(), y.floor());
     let (tx, ty) = (smoothstep(x - fx), smoothstep(y - fy));
     let (ix, iy) = (fx as i64, fy as i64);
-    // Each corner's three channel values, from one shared prefix of the hash.
-    let corner = |i: i64, j: i64| {
-        let prefix = hash(&[seed, tag::VALUE_NOISE, salt, i as u64, j as u64]);
-        [0u64, 1, 2].map(|c| to_unit(mix(prefix, c)) * 2.0 - 1.0)
-    };
+    let table = (seed == TEXTURE_SEED && salt == 0).then(table_lattice);
+    let corner = |i: i64, j: i64| table.and_then(|t| t.at(i, j)).unwrap_or_else(|| lattice_value(seed, salt, i, j));
     let (c00, c10, c01, c11) = (corner(ix, iy), corner(ix + 1, iy), corner(ix, iy + 1), corner(ix + 1, iy + 1));
     [0, 1, 2].map(|c| {
         let a = c00[c] + (c10[c] - c00[c]) * tx;
         let b = c01[c] + (c11[c] - c01[c]) * tx;
         a + (b - a) * ty
+    })
+}
+
+/// A lattice corner's three channel values, from one shared prefix of the hash.
+fn lattice_value(seed: u64, salt: u64, i: i64, j: i64) -> [f64; 3] {
+    let prefix = hash(&[seed, tag::VALUE_NOISE, salt, i as u64, j as u64]);
+    [0u64, 1, 2].map(|c| to_unit(mix(prefix, c)) * 2.0 - 1.0)
+}
+
+/// The table texture's lattice values over |x|, |y| ≤ 0.6 m, computed once: the same numbers as
+/// `lattice_value`, looked up instead of hashed for every sample of every frame.
+struct Lattice {
+    half: i64,
+    values: Vec<[f64; 3]>,
+}
+
+impl Lattice {
+    fn at(&self, i: i64, j: i64) -> Option<[f64; 3]> {
+        let side = 2 * self.half + 1;
+        let (a, b) = (i + self.half, j + self.half);
+        ((0..side).contains(&a) && (0..side).contains(&b)).then(|| self.values[(b * side + a) as usize])
+    }
+}
+
+fn table_lattice() -> &'static Lattice {
+    static LATTICE: std::sync::OnceLock<Lattice> = std::sync::OnceLock::new();
+    LATTICE.get_or_init(|| {
+        let half = (0.6f64 / 0.003).ceil() as i64;
+        let values =
+            (-half..=half).flat_map(|j| (-half..=half).map(move |i| lattice_value(TEXTURE_SEED, 0, i, j))).collect();
+        Lattice { half, values }
     })
 }
 
@@ -103,16 +131,26 @@ pub enum Table {
 /// same objects; only placement, gain, noise and encoder errors follow the seed).
 const TEXTURE_SEED: u64 = 0x7E57;
 
+/// sin(2π·u/λ + ψ), with the whole periods taken out first: the same wave, but the sine sees a
+/// small argument (libm's fast path, and no rounding of a phase of hundreds of radians).
+fn wave(u: f64, lambda: f64, psi: f64) -> f64 {
+    let cycles = u / lambda;
+    (TAU * (cycles - cycles.round()) + psi).sin()
+}
+
 fn magic_paper(x: f64, y: f64) -> [f64; 3] {
     const BASE: [f64; 3] = [140.0, 128.0, 116.0];
     const LAMBDA: [f64; 3] = [0.0045, 0.007, 0.011];
     const PHI_DEG: [f64; 3] = [10.0, 70.0, 130.0];
     const PSI: [f64; 3] = [0.0, 1.0, 2.0];
     const C: [[f64; 3]; 3] = [[45.0, -10.0, -35.0], [-25.0, 40.0, -5.0], [-5.0, -20.0, 45.0]];
+    // The wave directions (cos φ, sin φ), computed once.
+    static DIRECTIONS: std::sync::OnceLock<[(f64, f64); 3]> = std::sync::OnceLock::new();
+    let directions = DIRECTIONS.get_or_init(|| PHI_DEG.map(|d| (d.to_radians().cos(), d.to_radians().sin())));
     let mut a = BASE;
     for k in 0..3 {
-        let phi = PHI_DEG[k].to_radians();
-        let s = (TAU * (x * phi.cos() + y * phi.sin()) / LAMBDA[k] + PSI[k]).sin();
+        let (cos_phi, sin_phi) = directions[k];
+        let s = wave(x * cos_phi + y * sin_phi, LAMBDA[k], PSI[k]);
         for c in 0..3 {
             a[c] += C[k][c] * s;
         }
@@ -402,9 +440,12 @@ impl Placed {
         let name = k.name.bytes().fold(0u64, |h, b| mix(h, u64::from(b)));
         let ph1 = unit(&[name, 1]) * TAU;
         let ph2 = unit(&[name, 2]) * TAU;
-        let (a1, a2) = (20f64.to_radians(), 100f64.to_radians());
-        let w1 = 30.0 * (TAU * (x * a1.cos() + y * a1.sin()) / 0.005 + ph1).sin();
-        let w2 = 30.0 * (TAU * (x * a2.cos() + y * a2.sin()) / 0.008 + ph2).sin();
+        // The directions (cos φ, sin φ) of the two waves, 20° and 100°, computed once.
+        static WAVES: std::sync::OnceLock<[(f64, f64); 2]> = std::sync::OnceLock::new();
+        let [(c1, s1), (c2, s2)] =
+            *WAVES.get_or_init(|| [20f64, 100.0].map(|d| (d.to_radians().cos(), d.to_radians().sin())));
+        let w1 = 30.0 * wave(x * c1 + y * s1, 0.005, ph1);
+        let w2 = 30.0 * wave(x * c2 + y * s2, 0.008, ph2);
         let v = value_noise(TEXTURE_SEED, name, x / 0.003, y / 0.003);
         let d1 = [1.0, -0.5, -0.5];
         let d2 = [-0.5, 1.0, -0.5];
@@ -622,31 +663,35 @@ impl SceneSpec {
 
     /// The nearest surface along a map-frame ray, the table at Z = 0.
     fn trace(&self, o: &Point3<f64>, d: &Vector3<f64>) -> Option<Hit> {
-        let mut best: Option<Hit> = None;
-        if d.z < 0.0 && o.z > 0.0 {
-            let t = -o.z / d.z;
-            let p = o + d * t;
-            let albedo = match &self.table {
-                Table::MagicPaper => magic_paper(p.x, p.y),
-                Table::Uniform(c) => *c,
-                Table::Striped { rgb, stripes } => {
-                    stripes.iter().find(|(x, w, _)| (p.x - x).abs() <= w / 2.0).map_or(*rgb, |(_, _, c)| *c)
-                }
-            };
-            best = Some(Hit { t, albedo, normal: Vector3::z(), specular: 0.0 });
-        }
+        // The nearest surface first; its albedo (the costly part) only for it.
+        let mut table_t = (d.z < 0.0 && o.z > 0.0).then(|| -o.z / d.z);
+        let mut nearest: Option<(f64, Point3<f64>, Vector3<f64>, &Placed)> = None;
         for obj in &self.objects {
             if obj.missed(o, d) {
                 continue;
             }
             if let Some((t, q, n)) = obj.intersect(o, d) {
-                if best.as_ref().is_none_or(|b| t < b.t) {
-                    let normal = obj.dir_from_object(&n);
-                    best = Some(Hit { t, albedo: obj.albedo(&q, n.z), normal, specular: obj.kind.specular });
+                let closer = nearest.as_ref().map_or(table_t.is_none_or(|tt| t < tt), |b| t < b.0);
+                if closer {
+                    nearest = Some((t, q, n, obj));
+                    table_t = None;
                 }
             }
         }
-        best
+        if let Some((t, q, n, obj)) = nearest {
+            let normal = obj.dir_from_object(&n);
+            return Some(Hit { t, albedo: obj.albedo(&q, n.z), normal, specular: obj.kind.specular });
+        }
+        let t = table_t?;
+        let p = o + d * t;
+        let albedo = match &self.table {
+            Table::MagicPaper => magic_paper(p.x, p.y),
+            Table::Uniform(c) => *c,
+            Table::Striped { rgb, stripes } => {
+                stripes.iter().find(|(x, w, _)| (p.x - x).abs() <= w / 2.0).map_or(*rgb, |(_, _, c)| *c)
+            }
+        };
+        Some(Hit { t, albedo, normal: Vector3::z(), specular: 0.0 })
     }
 
     /// The radiance seen along a ray (light from straight above, no shadows), plus k_s times the
@@ -762,14 +807,16 @@ impl SceneSpec {
         };
         // Recorded samples every 0.01 s over the scan ± 0.05 s, with encoder noise.
         let mut samples = vec![];
+        let noise = if options.exact_poses { 0.0 } else { 1.0 };
         let (start, end) = (0.004 - 0.05, 0.004 + duration + 0.05);
         let count = ((end - start) / 0.01).round() as u64 + 1;
         for k in 0..count {
             let t = start + k as f64 * 0.01;
             let truth = true_at(t);
             let nz = |axis: u64| normal(&[self.seed, tag::POSE_NOISE, k, axis]);
-            let p = truth.translation.vector + Vector3::new(nz(0), nz(1), nz(2)) * 0.0005;
-            let wobble = UnitQuaternion::from_scaled_axis(Vector3::new(nz(3), nz(4), nz(5)) * 0.1f64.to_radians());
+            let p = truth.translation.vector + Vector3::new(nz(0), nz(1), nz(2)) * (0.0005 * noise);
+            let wobble =
+                UnitQuaternion::from_scaled_axis(Vector3::new(nz(3), nz(4), nz(5)) * (0.1f64.to_radians() * noise));
             samples.push((t, Iso3::from_parts(Translation3::from(p), wobble * truth.rotation)));
         }
         let mut stream = Stream::new();
@@ -805,6 +852,9 @@ pub struct ScanOptions {
     /// The whole scan (path and camera yaw) turned by this angle (radians) about the vertical
     /// through the origin: the same scene seen from other viewpoints (T6b's rotated re-scan).
     pub rotation: f64,
+    /// Record the true poses, without §17.5's encoder noise: a diagnostic that tells what that
+    /// noise costs a target from what its algorithm costs (the eval's `--exact-poses`).
+    pub exact_poses: bool,
 }
 
 /// §17.5's `frame_perturbation`: independent per-frame errors of the annotated camera poses,
@@ -1061,15 +1111,12 @@ pub struct GroundTruth {
 
 impl GroundTruth {
     pub fn at_grid(scene: &SceneSpec, grid: &GridSpec) -> GroundTruth {
-        let n = grid.cells();
-        let mut height = vec![0f32; n];
-        let mut label = vec![0u16; n];
-        let mut albedo = vec![[0f32; 3]; n];
         let down = Vector3::new(0.0, 0.0, -1.0);
-        for j in 0..grid.ny {
-            for i in 0..grid.nx {
-                let k = grid.index(i, j);
-                let (x, y) = grid.cell_centre(i, j);
+        // Per cell, in parallel (each cell is a pure function of the scene): height, label, albedo.
+        let cells: Vec<(f32, u16, [f32; 3])> = (0..grid.cells())
+            .into_par_iter()
+            .map(|k| {
+                let (x, y) = grid.cell_centre(k as u32 % grid.nx, k as u32 / grid.nx);
                 let p = grid.anchor * Point3::new(x, y, 0.0);
                 let mut top = (0.0, 0u16);
                 for (o, obj) in scene.objects.iter().enumerate() {
@@ -1077,8 +1124,6 @@ impl GroundTruth {
                         top = (h, o as u16 + 1);
                     }
                 }
-                height[k] = top.0 as f32;
-                label[k] = top.1;
                 let mut sum = [0.0; 3];
                 for sy in 0..4 {
                     for sx in 0..4 {
@@ -1094,9 +1139,12 @@ impl GroundTruth {
                         }
                     }
                 }
-                albedo[k] = sum.map(|s| (s / 16.0) as f32);
-            }
-        }
+                (top.0 as f32, top.1, sum.map(|s| (s / 16.0) as f32))
+            })
+            .collect();
+        let height = cells.iter().map(|c| c.0).collect();
+        let label = cells.iter().map(|c| c.1).collect();
+        let albedo = cells.iter().map(|c| c.2).collect();
         let objects =
             scene.objects.iter().map(|o| (o.kind.name.to_string(), o.x, o.y, o.theta, o.kind.height)).collect();
         GroundTruth { grid: grid.clone(), height, label, albedo, objects, visibility: vec![], specular: vec![] }

@@ -307,7 +307,7 @@ fn frame_perturbation_moves_the_annotated_poses_by_its_spread() {
     let yaw_sd = 0.3f64.to_radians();
     let p = FramePerturbation { xy: 0.002, yaw: yaw_sd };
     let (moved, _, true_again) = scene
-        .scan_with(&cam, &scan, Quality::Fast, &grid, &ScanOptions { perturbation: Some(p), rotation: 0.0 })
+        .scan_with(&cam, &scan, Quality::Fast, &grid, &ScanOptions { perturbation: Some(p), ..ScanOptions::default() })
         .unwrap();
     assert_eq!(true_again, true_poses);
     let (mut sq_xy, mut sq_yaw) = (0.0, 0.0);

@@ -14,6 +14,8 @@ use crate::GroundTruth;
 pub struct Setup {
     pub tier: Tier,
     pub seed: u64,
+    /// Scans record their true poses (`--exact-poses`, a diagnostic; see `ScanOptions`).
+    pub exact_poses: bool,
 }
 
 /// A scan and what it saw.
@@ -26,7 +28,7 @@ pub struct Scan {
 
 impl Setup {
     pub fn new(tier: Tier, seed: u64) -> Setup {
-        Setup { tier, seed }
+        Setup { tier, seed, exact_poses: false }
     }
 
     pub fn ci(&self) -> bool {
@@ -73,8 +75,14 @@ impl Setup {
 
     /// The same with another camera (T7's mis-calibrated one).
     pub fn scan_with(&self, scene: &SceneSpec, scan: &str, options: &ScanOptions, cam: &CameraModel) -> Scan {
+        self.scan_at(scene, scan, options, cam, self.quality())
+    }
+
+    /// The same at another quality (T4 and T5 photograph `Fast` frames at both tiers).
+    pub fn scan_at(&self, scene: &SceneSpec, scan: &str, options: &ScanOptions, cam: &CameraModel, q: Quality) -> Scan {
         let spec = ScanSpec::parse(scan).unwrap_or(ScanSpec::Spiral { frames: 2, step: 0.01625 });
-        match scene.scan_with(cam, &spec, self.quality(), &self.grid(), options) {
+        let options = ScanOptions { exact_poses: options.exact_poses || self.exact_poses, ..*options };
+        match scene.scan_with(cam, &spec, q, &self.grid(), &options) {
             Ok((stream, truth, true_poses)) => Scan { stream, truth, true_poses },
             Err(_) => {
                 Scan { stream: Stream::new(), truth: GroundTruth::at_grid(scene, &self.grid()), true_poses: vec![] }

@@ -111,11 +111,13 @@ pub struct Options {
     pub seed: u64,
     pub strict_perf: bool,
     pub json: Option<std::path::PathBuf>,
+    /// Scans record their true poses (a diagnostic: what §17.5's encoder noise costs).
+    pub exact_poses: bool,
 }
 
 impl Default for Options {
     fn default() -> Self {
-        Options { tier: Tier::Ci, only: vec![], seed: 0, strict_perf: false, json: None }
+        Options { tier: Tier::Ci, only: vec![], seed: 0, strict_perf: false, json: None, exact_poses: false }
     }
 }
 
@@ -142,7 +144,7 @@ pub fn run_target(id: &str, setup: &Setup) -> Vec<Row> {
 
 /// Runs the chosen targets, reporting progress in targets.
 pub fn run(options: &Options, progress: &dyn Progress) -> Vec<Row> {
-    let setup = Setup::new(options.tier, options.seed);
+    let setup = Setup { exact_poses: options.exact_poses, ..Setup::new(options.tier, options.seed) };
     let chosen: Vec<&str> = TARGETS
         .iter()
         .copied()
@@ -226,7 +228,8 @@ pub fn exit_code(rows: &[Row], strict_perf: bool) -> i32 {
     i32::from(rows.iter().any(|r| r.gates(strict_perf)))
 }
 
-pub const USAGE: &str = "usage: vision-eval [--tier ci|full] [--only T4,T7] [--seed N] [--json FILE] [--strict-perf]";
+pub const USAGE: &str =
+    "usage: vision-eval [--tier ci|full] [--only T4,T7] [--seed N] [--json FILE] [--strict-perf] [--exact-poses]";
 
 /// The command line of the eval example and `back vision-eval` (without the program name).
 pub fn parse_args(args: &[String]) -> Result<Options, String> {
@@ -257,6 +260,7 @@ pub fn parse_args(args: &[String]) -> Result<Options, String> {
             }
             "--json" => o.json = Some(value("--json")?.into()),
             "--strict-perf" => o.strict_perf = true,
+            "--exact-poses" => o.exact_poses = true,
             other => return Err(format!("unknown argument `{other}`")),
         }
     }
@@ -295,16 +299,35 @@ mod tests {
 
     #[test]
     fn flags_parse_and_bad_ones_are_refused() {
-        let o = parse_args(&args("--tier full --only T4,T3m --seed 3 --json x.json --strict-perf")).unwrap();
+        let o =
+            parse_args(&args("--tier full --only T4,T3m --seed 3 --json x.json --strict-perf --exact-poses")).unwrap();
         assert_eq!(
-            (o.tier, o.only.clone(), o.seed, o.strict_perf),
-            (Tier::Full, vec!["T4".into(), "T3m".into()], 3, true)
+            (o.tier, o.only.clone(), o.seed, o.strict_perf, o.exact_poses),
+            (Tier::Full, vec!["T4".into(), "T3m".into()], 3, true, true)
         );
+        assert!(!parse_args(&args("--tier ci")).unwrap().exact_poses);
         assert_eq!(o.json, Some("x.json".into()));
         for bad in ["--tier medium", "--only T11", "--only X1", "--seed -1", "--frobnicate", "--json"] {
             assert!(parse_args(&args(bad)).is_err(), "{bad}");
         }
         assert_eq!((family("T10b"), family("T3m"), family("T5")), ("T10", "T3", "T5"));
+    }
+
+    #[test]
+    fn exact_poses_record_the_poses_the_frames_were_rendered_at() {
+        let worst = |exact: bool| {
+            let setup = Setup { exact_poses: exact, ..Setup::new(Tier::Ci, 0) };
+            let scan = setup.scan(&setup.preset("flat", 1), "line 8", &crate::scene::ScanOptions::default());
+            assert_eq!(scan.stream.len(), 8);
+            // Inside the line (the last frame falls between a moving and a stopped sample).
+            scan.stream.frames[..7]
+                .iter()
+                .zip(&scan.true_poses)
+                .map(|(f, t)| (f.pose.translation.vector - t.translation.vector).norm())
+                .fold(0.0, f64::max)
+        };
+        assert!(worst(true) < 1e-9, "{}", worst(true));
+        assert!(worst(false) > 1e-4, "the encoder noise of §17.5: {}", worst(false));
     }
 
     #[test]

@@ -464,27 +464,40 @@ pub fn t3(setup: &Setup) -> Vec<Row> {
 
 // ---------------------------------------------------------------------------------------- T4, T5
 
-/// A photograph of the table plane from a scan of `scene`: the tier's camera and aperture; at the
-/// full tier from `Fast` frames (T4 and T5 take many scans; see their metric text). Kept per
-/// process, so the targets that scan the same scene (T4 and T5 share their captures and trials)
-/// render it once.
-fn photograph(setup: &Setup, scene: &SceneSpec, frames: &str) -> std::sync::Arc<StatsMap> {
+/// How a photograph of T4 and T5 is focused.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Focus {
+    /// The table plane, h = 0 (the default of §22).
+    Table,
+    /// Every cell at its maximum-likelihood plane of 0 … `top` by 5 mm (§22's "ML-depth models
+    /// and scenes": a tall object's top is in focus, so its place does not drift with the
+    /// viewpoints that saw it).
+    MlDepth { top: f64 },
+}
+
+/// A photograph from a scan of `scene`: the tier's camera and aperture; at the full tier from
+/// `Fast` frames (T4 and T5 take many scans; see their metric text). Kept per process, so the
+/// targets that scan the same scene (T4 and T5 share their captures and trials) render it once.
+fn photograph(setup: &Setup, scene: &SceneSpec, frames: &str, focus: Focus) -> std::sync::Arc<StatsMap> {
     type Photos = std::sync::Mutex<Vec<(String, std::sync::Arc<StatsMap>)>>;
     static CACHE: std::sync::OnceLock<Photos> = std::sync::OnceLock::new();
-    let key = format!("{:?}|{scene:?}|{frames}", setup.tier);
+    let key = format!("{:?}|{}|{focus:?}|{scene:?}|{frames}", setup.tier, setup.exact_poses);
     let cache = CACHE.get_or_init(|| std::sync::Mutex::new(vec![]));
     if let Some((_, p)) = cache.lock().ok().and_then(|c| c.iter().find(|(k, _)| *k == key).cloned()) {
         return p;
     }
     let grid = setup.grid();
-    let spec =
-        crate::scene::ScanSpec::parse(frames).unwrap_or(crate::scene::ScanSpec::Spiral { frames: 2, step: 0.01625 });
     let quality = setup.pick(setup.quality(), crate::scene::Quality::Fast);
-    let photo = scene
-        .scan(&setup.camera(), &spec, quality, &grid)
-        .and_then(|(stream, _)| render(&stream, &grid, FocalSurface::Height(0.0), &setup.render(), &NoProgress))
-        .map(|(map, _)| stats_of(&map))
-        .unwrap_or_else(|_| StatsMap::from_sums(&SumsMap::new(grid), 10.0));
+    let scan = setup.scan_at(scene, frames, &ScanOptions::default(), &setup.camera(), quality);
+    let photo = match focus {
+        Focus::Table => render(&scan.stream, &grid, FocalSurface::Height(0.0), &setup.render(), &NoProgress)
+            .map(|(map, _)| stats_of(&map)),
+        Focus::MlDepth { top } => planes(0.0, top, 0.005).and_then(|hs| {
+            sweep(&scan.stream, &grid, &hs, &setup.render(), DepthSettings::default(), false, &NoProgress)
+                .map(|r| stats_of(&r.ml))
+        }),
+    }
+    .unwrap_or_else(|_| StatsMap::from_sums(&SumsMap::new(grid), 10.0));
     let photo = std::sync::Arc::new(photo);
     if let Ok(mut c) = cache.lock() {
         c.push((key, photo.clone()));
@@ -494,19 +507,49 @@ fn photograph(setup: &Setup, scene: &SceneSpec, frames: &str) -> std::sync::Arc<
 
 /// The photographs of T4 and T5: the bare table, object `name` alone at the origin, and trial k
 /// of it at its seeded pose (the same scene in both targets).
-fn background_photo(setup: &Setup, frames: &str) -> std::sync::Arc<StatsMap> {
-    photograph(setup, &setup.preset("flat", 100), frames)
+fn background_photo(setup: &Setup, frames: &str, focus: Focus) -> std::sync::Arc<StatsMap> {
+    photograph(setup, &setup.preset("flat", 100), frames, focus)
 }
 
-fn alone_photo(setup: &Setup, name: &str, frames: &str) -> std::sync::Arc<StatsMap> {
-    photograph(setup, &setup.scene(&[(name, 0.0, 0.0, 0.0)], 101 + name_index(name)), frames)
+fn alone_photo(setup: &Setup, name: &str, frames: &str, focus: Focus) -> std::sync::Arc<StatsMap> {
+    photograph(setup, &setup.scene(&[(name, 0.0, 0.0, 0.0)], 101 + name_index(name)), frames, focus)
 }
 
 /// Trial k of `name`: its pose and photograph.
-fn trial_photo(setup: &Setup, name: &str, k: u64, frames: &str) -> ((f64, f64, f64), std::sync::Arc<StatsMap>) {
+fn trial_photo(
+    setup: &Setup,
+    name: &str,
+    k: u64,
+    frames: &str,
+    focus: Focus,
+) -> ((f64, f64, f64), std::sync::Arc<StatsMap>) {
     let n = name_index(name);
     let (x, y, theta) = trial_pose(setup.seed(400 + n), k);
-    ((x, y, theta), photograph(setup, &setup.scene(&[(name, x, y, theta)], 200 + 10 * n + k), frames))
+    ((x, y, theta), photograph(setup, &setup.scene(&[(name, x, y, theta)], 200 + 10 * n + k), frames, focus))
+}
+
+/// The translation errors of `trials` localizations of `name` (refinement off) on photographs
+/// focused by `focus`, the model captured alone at the origin.
+fn localization_errors(setup: &Setup, name: &str, trials: u64, frames: &str, focus: Focus) -> Vec<f64> {
+    let background = background_photo(setup, frames, focus);
+    let alone = alone_photo(setup, name, frames, focus);
+    let plain = ModelSettings { refine: false, ..ModelSettings::default() };
+    let Ok(model) = capture(name, &alone, &background, &density_against(&alone, &background), &plain) else {
+        return vec![f64::INFINITY; trials as usize];
+    };
+    (0..trials)
+        .map(|k| {
+            let ((x, y, _), scene) = trial_photo(setup, name, k, frames, focus);
+            let d = density_against(&scene, &background);
+            localize(&model, &scene, &background, &d, &plain, &DiscrepancySettings::default()).map_or(
+                f64::INFINITY,
+                |found| {
+                    let (ox, oy) = origin_of(&model, found.x, found.y, found.theta);
+                    (ox - x).hypot(oy - y)
+                },
+            )
+        })
+        .collect()
 }
 
 fn name_index(name: &str) -> u64 {
@@ -544,7 +587,7 @@ pub fn t4(setup: &Setup) -> Vec<Row> {
     let (trials, frames) = setup.pick((4u64, "spiral 64"), (2u64, "spiral 200"));
     // At the full tier: fewer trials and `Fast` frames (see the metric text), so that the tier
     // stays near its half hour.
-    let background = background_photo(setup, frames);
+    let background = background_photo(setup, frames, Focus::Table);
     // (object, error) per trial; §22 groups the objects ≤ 4.5 cm tall, duploTall and mustard.
     let mut errors: Vec<(&str, f64)> = vec![];
     let mut refined_errors: Vec<(&str, f64)> = vec![];
@@ -553,13 +596,13 @@ pub fn t4(setup: &Setup) -> Vec<Row> {
     let plain = ModelSettings { refine: false, ..ModelSettings::default() };
     let short = |name: &str| crate::scene::object_kind(name).is_some_and(|k| k.height <= 0.045 + 1e-9);
     for name in &names {
-        let alone = alone_photo(setup, name, frames);
+        let alone = alone_photo(setup, name, frames, Focus::Table);
         let Ok(model) = capture(name, &alone, &background, &density_against(&alone, &background), &plain) else {
             errors.push((name, f64::INFINITY));
             continue;
         };
         for k in 0..trials {
-            let ((x, y, theta), scene) = trial_photo(setup, name, k, frames);
+            let ((x, y, theta), scene) = trial_photo(setup, name, k, frames, Focus::Table);
             let d = density_against(&scene, &background);
             for (refine, out) in [(false, &mut errors), (true, &mut refined_errors)] {
                 if refine && setup.ci() {
@@ -628,13 +671,14 @@ pub fn t4(setup: &Setup) -> Vec<Row> {
                 e <= limit,
             ));
         }
+        let e = mean(&localization_errors(setup, "duploTall", trials, frames, Focus::MlDepth { top: 0.125 }));
         rows.push(Row::new(
             "T4",
             tier,
-            "duploTall with ML-depth models and scenes",
-            "not built".into(),
+            "duploTall mean error, ML-depth models and scenes (planes 0 … 0.125)",
+            mm(e),
             "≤ 2 mm",
-            false,
+            e <= 0.002,
         ));
     }
     if setup.ci() {
@@ -667,12 +711,12 @@ pub fn t5(setup: &Setup) -> Vec<Row> {
     // T5: classification of isolated objects.
     let names: Vec<&str> = setup.pick(vec!["clampS", "arch", "duploY", "duckie"], TEN.to_vec());
     let (trials, frames) = setup.pick((3u64, "spiral 64"), (1u64, "spiral 200"));
-    let background = background_photo(setup, frames);
+    let background = background_photo(setup, frames, Focus::Table);
     let plain = ModelSettings { refine: false, ..ModelSettings::default() };
     let models: Vec<ObjectModel> = names
         .iter()
         .filter_map(|name| {
-            let alone = alone_photo(setup, name, frames);
+            let alone = alone_photo(setup, name, frames, Focus::Table);
             capture(name, &alone, &background, &density_against(&alone, &background), &plain).ok()
         })
         .collect();
@@ -681,7 +725,7 @@ pub fn t5(setup: &Setup) -> Vec<Row> {
     let mut total: usize = 0;
     for name in &names {
         for k in 0..trials {
-            let (_, scene) = trial_photo(setup, name, k, frames);
+            let (_, scene) = trial_photo(setup, name, k, frames, Focus::Table);
             let d = density_against(&scene, &background);
             total += 1;
             if let Ok(Some((i, _))) = classify(&refs, &scene, &background, &d, &plain, &DiscrepancySettings::default())
@@ -707,7 +751,7 @@ pub fn t5(setup: &Setup) -> Vec<Row> {
         let (mut found, mut asked) = (0, 0);
         for scene_k in 0..10 {
             let scene = setup.preset("clutter5", 600 + scene_k);
-            let observed = photograph(setup, &scene, frames);
+            let observed = photograph(setup, &scene, frames, Focus::Table);
             let d = density_against(&observed, &background);
             for o in &scene.objects {
                 let Some(model) = models.iter().find(|m| m.name == o.kind.name) else { continue };
@@ -978,8 +1022,10 @@ pub fn t8(setup: &Setup) -> Vec<Row> {
     let tier = setup.tier;
     let frames = setup.pick("spiral 48", "spiral 200");
     let scene = setup.scene(&[("clampS", 0.04, 0.03, 0.4), ("padlock", -0.05, -0.04, 0.0)], 31);
-    let shake =
-        ScanOptions { perturbation: Some(FramePerturbation { xy: 0.002, yaw: 0.3f64.to_radians() }), rotation: 0.0 };
+    let shake = ScanOptions {
+        perturbation: Some(FramePerturbation { xy: 0.002, yaw: 0.3f64.to_radians() }),
+        ..ScanOptions::default()
+    };
     let mut perturbed = setup.scan(&scene, frames, &shake);
     let steady = setup.scan(&scene, frames, &ScanOptions::default());
     let grid = setup.grid();
