@@ -399,3 +399,23 @@ fn long_words_run_as_jobs_while_their_machine_takes_other_lines() {
     assert!(e.contains("`lf.loadStream`"), "{e}");
     assert_eq!(stack(&vm), ["\"no-such-stream\""]);
 }
+
+/// `lf.setEinCompat` switches the † items to Ein's choices and back: here the marginal's
+/// weights (1/√E instead of Π var^(−1/2)) move the marginal height; turning it off gives the
+/// default result again, bit for bit.
+#[test]
+fn ein_compat_switches_eins_choices_on_and_off() {
+    let d = scratch("compat");
+    let (mut vm, _) = machine(&d);
+    assert_eq!(run(&mut vm, "\"ci_wrist\" lf.setCamera \"clampS\" \"spiral 16\" 3 lf.synthStream pop"), None);
+    let marginal = "0 0.03 0.01 lf.sweep pop lf.depthMarginal 0.02 0.01 lf.heightAt";
+    assert_eq!(run(&mut vm, marginal), None);
+    assert_eq!(run(&mut vm, &format!("1 lf.setEinCompat {marginal} 0 lf.setEinCompat {marginal}")), None);
+    let s = stack(&vm);
+    assert_eq!(s.len(), 3, "{s:?}");
+    assert_ne!(s[0], s[1], "Ein's weights move the marginal: {s:?}");
+    assert_eq!(s[0], s[2], "off again is the default: {s:?}");
+    vm.clear_stacks();
+    let e = run(&mut vm, "lf.setEinCompat").unwrap();
+    assert!(e.contains("`lf.setEinCompat`"), "{e}");
+}
