@@ -8,7 +8,7 @@
 use back_vision::camera::{CameraModel, FocalSurface};
 use back_vision::grid::GridSpec;
 use back_vision::render::{render, NoProgress, RenderSettings};
-use back_vision::scene::{Quality, ScanSpec, SceneSpec};
+use back_vision::scene::{Quality, ScanOptions, ScanSpec, SceneSpec};
 use std::time::Instant;
 
 fn main() {
@@ -18,7 +18,7 @@ fn main() {
     eprintln!("synthesising {frames} frames of 640 × 400 (not timed) …");
     let scene = SceneSpec::preset("objects10", 1).expect("a preset");
     let spec = ScanSpec::parse(&format!("spiral {frames}")).expect("a scan");
-    let (stream, _) = scene.scan(&cam, &spec, Quality::Fast, &grid).expect("a scan");
+    let (stream, _) = scene.scan_frames(&cam, &spec, Quality::Fast, &ScanOptions::default()).expect("a scan");
     let settings = RenderSettings::default();
 
     let t = Instant::now();

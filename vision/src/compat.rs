@@ -2,9 +2,9 @@
 //! item by item, for parity tests against Ein's results. Every default is the corrected one.
 
 use crate::discrepancy::{DiscrepancyMode, DiscrepancySettings};
-use crate::error::{finite, Result, VisionError};
+use crate::error::Result;
 use crate::reflection::SuppressionMode;
-use crate::sweep::{DepthSettings, MarginalWeight, MAX_PLANES};
+use crate::sweep::{DepthSettings, MarginalWeight};
 
 /// Which of Ein's behaviours to reproduce.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -49,22 +49,13 @@ impl EinCompat {
     /// `for (z = z_top; z >= z_top − total; z -= dz)`, whose rounding drops the last plane of
     /// (0.3883, 0.12, 0.01).
     pub fn camera_depths(&self, z_top: f64, total: f64, dz: f64) -> Result<Vec<f64>> {
+        // The spec's list checks the arguments; Ein's loop gives at most as many planes.
+        let planes = crate::sweep::camera_depths(z_top, total, dz)?;
         if !self.float_plane_loop {
-            return crate::sweep::camera_depths(z_top, total, dz);
+            return Ok(planes);
         }
-        for (what, v) in [("the top depth", z_top), ("the depth range", total), ("the step", dz)] {
-            finite(what, v)?;
-        }
-        if dz <= 0.0 || total < 0.0 {
-            return Err(VisionError::InvalidArgument(format!(
-                "a depth sweep needs a positive step and a non-negative range, not {total} by {dz}"
-            )));
-        }
-        let (mut z, mut out) = (z_top, vec![]);
+        let (mut z, mut out) = (z_top, Vec::with_capacity(planes.len()));
         while z >= z_top - total {
-            if out.len() == MAX_PLANES {
-                return Err(VisionError::InvalidArgument(format!("the sweep has more than {MAX_PLANES} planes")));
-            }
             out.push(z);
             z -= dz;
         }

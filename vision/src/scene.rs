@@ -790,6 +790,21 @@ impl SceneSpec {
         grid: &GridSpec,
         options: &ScanOptions,
     ) -> Result<(Stream, GroundTruth, Vec<Iso3>)> {
+        let (stream, true_cameras) = self.scan_frames(cam, scan, quality, options)?;
+        let mut truth = GroundTruth::at_grid(self, grid);
+        truth.count_visibility(self, cam, &true_cameras);
+        Ok((stream, truth, true_cameras))
+    }
+
+    /// The frames of [`SceneSpec::scan_with`] and their true camera poses, without the ground
+    /// truth (for scans that only need their photographs).
+    pub fn scan_frames(
+        &self,
+        cam: &CameraModel,
+        scan: &ScanSpec,
+        quality: Quality,
+        options: &ScanOptions,
+    ) -> Result<(Stream, Vec<Iso3>)> {
         let perturbation = options.perturbation;
         let turn = Iso3::from_parts(
             Translation3::identity(),
@@ -838,9 +853,7 @@ impl SceneSpec {
             }
             stream.push(frame)?;
         }
-        let mut truth = GroundTruth::at_grid(self, grid);
-        truth.count_visibility(self, cam, &true_cameras);
-        Ok((stream, truth, true_cameras))
+        Ok((stream, true_cameras))
     }
 }
 

@@ -75,19 +75,28 @@ impl Setup {
 
     /// The same with another camera (T7's mis-calibrated one).
     pub fn scan_with(&self, scene: &SceneSpec, scan: &str, options: &ScanOptions, cam: &CameraModel) -> Scan {
-        self.scan_at(scene, scan, options, cam, self.quality())
-    }
-
-    /// The same at another quality (T4 and T5 photograph `Fast` frames at both tiers).
-    pub fn scan_at(&self, scene: &SceneSpec, scan: &str, options: &ScanOptions, cam: &CameraModel, q: Quality) -> Scan {
-        let spec = ScanSpec::parse(scan).unwrap_or(ScanSpec::Spiral { frames: 2, step: 0.01625 });
-        let options = ScanOptions { exact_poses: options.exact_poses || self.exact_poses, ..*options };
-        match scene.scan_with(cam, &spec, q, &self.grid(), &options) {
+        match scene.scan_with(cam, &self.spec(scan), self.quality(), &self.grid(), &self.options(options)) {
             Ok((stream, truth, true_poses)) => Scan { stream, truth, true_poses },
             Err(_) => {
                 Scan { stream: Stream::new(), truth: GroundTruth::at_grid(scene, &self.grid()), true_poses: vec![] }
             }
         }
+    }
+
+    /// Only the frames of a plain scan, at quality `q`, with the tier's camera (T4 and T5
+    /// photograph `Fast` frames at both tiers and need no ground truth).
+    pub fn frames(&self, scene: &SceneSpec, scan: &str, q: Quality) -> Stream {
+        let options = self.options(&ScanOptions::default());
+        scene.scan_frames(&self.camera(), &self.spec(scan), q, &options).map(|(s, _)| s).unwrap_or_default()
+    }
+
+    fn spec(&self, scan: &str) -> ScanSpec {
+        ScanSpec::parse(scan).unwrap_or(ScanSpec::Spiral { frames: 2, step: 0.01625 })
+    }
+
+    /// `options`, with this setup's `exact_poses`.
+    fn options(&self, options: &ScanOptions) -> ScanOptions {
+        ScanOptions { exact_poses: options.exact_poses || self.exact_poses, ..*options }
     }
 
     /// A preset scene with the corpus seed for `base`.

@@ -28,7 +28,7 @@ pub fn t10_corpus(setup: &Setup) -> Arc<Stream> {
     let spec = ScanSpec::Spiral { frames: 1000, step: 0.01625 };
     let stream = setup
         .preset("objects10", 1)
-        .scan(&cam, &spec, Quality::Fast, &setup.grid())
+        .scan_frames(&cam, &spec, Quality::Fast, &crate::scene::ScanOptions::default())
         .map(|r| Arc::new(r.0))
         .unwrap_or_default();
     if let Ok(mut c) = cache.lock() {

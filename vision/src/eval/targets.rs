@@ -286,7 +286,7 @@ pub fn determinism(stream: &Stream, grid: &GridSpec, settings: &RenderSettings) 
 
 pub fn t1(setup: &Setup) -> Vec<Row> {
     let stream = if setup.ci() {
-        std::sync::Arc::new(setup.scan(&setup.preset("flat", 11), "spiral 64", &ScanOptions::default()).stream)
+        std::sync::Arc::new(setup.frames(&setup.preset("flat", 11), "spiral 64", setup.quality()))
     } else {
         super::perf::t10_corpus(setup)
     };
@@ -488,12 +488,12 @@ fn photograph(setup: &Setup, scene: &SceneSpec, frames: &str, focus: Focus) -> s
     }
     let grid = setup.grid();
     let quality = setup.pick(setup.quality(), crate::scene::Quality::Fast);
-    let scan = setup.scan_at(scene, frames, &ScanOptions::default(), &setup.camera(), quality);
+    let stream = setup.frames(scene, frames, quality);
     let photo = match focus {
-        Focus::Table => render(&scan.stream, &grid, FocalSurface::Height(0.0), &setup.render(), &NoProgress)
+        Focus::Table => render(&stream, &grid, FocalSurface::Height(0.0), &setup.render(), &NoProgress)
             .map(|(map, _)| stats_of(&map)),
         Focus::MlDepth { top } => planes(0.0, top, 0.005).and_then(|hs| {
-            sweep(&scan.stream, &grid, &hs, &setup.render(), DepthSettings::default(), false, &NoProgress)
+            sweep(&stream, &grid, &hs, &setup.render(), DepthSettings::default(), false, &NoProgress)
                 .map(|r| stats_of(&r.ml))
         }),
     }
@@ -528,26 +528,49 @@ fn trial_photo(
     ((x, y, theta), photograph(setup, &setup.scene(&[(name, x, y, theta)], 200 + 10 * n + k), frames, focus))
 }
 
-/// The translation errors of `trials` localizations of `name` (refinement off) on photographs
-/// focused by `focus`, the model captured alone at the origin.
-fn localization_errors(setup: &Setup, name: &str, trials: u64, frames: &str, focus: Focus) -> Vec<f64> {
+/// The model of `name` captured alone at the origin (refinement off), on photographs focused by
+/// `focus`.
+fn captured_model(setup: &Setup, name: &str, frames: &str, focus: Focus) -> Option<ObjectModel> {
     let background = background_photo(setup, frames, focus);
     let alone = alone_photo(setup, name, frames, focus);
     let plain = ModelSettings { refine: false, ..ModelSettings::default() };
-    let Ok(model) = capture(name, &alone, &background, &density_against(&alone, &background), &plain) else {
+    capture(name, &alone, &background, &density_against(&alone, &background), &plain).ok()
+}
+
+/// A pose (x, y, θ) in the map plane.
+type PlanePose = (f64, f64, f64);
+
+/// Trial k of `name` searched for with `model`: the true pose, and the estimated origin and yaw
+/// (`None` when the search failed).
+fn locate_trial(
+    setup: &Setup,
+    model: &ObjectModel,
+    k: u64,
+    frames: &str,
+    focus: Focus,
+    refine: bool,
+) -> (PlanePose, Option<PlanePose>) {
+    let background = background_photo(setup, frames, focus);
+    let (truth, scene) = trial_photo(setup, &model.name, k, frames, focus);
+    let d = density_against(&scene, &background);
+    let settings = ModelSettings { refine, ..ModelSettings::default() };
+    let found = localize(model, &scene, &background, &d, &settings, &DiscrepancySettings::default()).ok().map(|l| {
+        let (ox, oy) = origin_of(model, l.x, l.y, l.theta);
+        (ox, oy, l.theta)
+    });
+    (truth, found)
+}
+
+/// The translation errors of `trials` localizations of `name` (refinement off) on photographs
+/// focused by `focus`.
+fn localization_errors(setup: &Setup, name: &str, trials: u64, frames: &str, focus: Focus) -> Vec<f64> {
+    let Some(model) = captured_model(setup, name, frames, focus) else {
         return vec![f64::INFINITY; trials as usize];
     };
     (0..trials)
-        .map(|k| {
-            let ((x, y, _), scene) = trial_photo(setup, name, k, frames, focus);
-            let d = density_against(&scene, &background);
-            localize(&model, &scene, &background, &d, &plain, &DiscrepancySettings::default()).map_or(
-                f64::INFINITY,
-                |found| {
-                    let (ox, oy) = origin_of(&model, found.x, found.y, found.theta);
-                    (ox - x).hypot(oy - y)
-                },
-            )
+        .map(|k| match locate_trial(setup, &model, k, frames, focus, false) {
+            ((x, y, _), Some((ox, oy, _))) => (ox - x).hypot(oy - y),
+            (_, None) => f64::INFINITY,
         })
         .collect()
 }
@@ -587,37 +610,31 @@ pub fn t4(setup: &Setup) -> Vec<Row> {
     let (trials, frames) = setup.pick((4u64, "spiral 64"), (2u64, "spiral 200"));
     // At the full tier: fewer trials and `Fast` frames (see the metric text), so that the tier
     // stays near its half hour.
-    let background = background_photo(setup, frames, Focus::Table);
     // (object, error) per trial; §22 groups the objects ≤ 4.5 cm tall, duploTall and mustard.
     let mut errors: Vec<(&str, f64)> = vec![];
     let mut refined_errors: Vec<(&str, f64)> = vec![];
     let mut yaw_worst = 0f64;
     let mut arch_sign = true;
-    let plain = ModelSettings { refine: false, ..ModelSettings::default() };
     let short = |name: &str| crate::scene::object_kind(name).is_some_and(|k| k.height <= 0.045 + 1e-9);
     for name in &names {
-        let alone = alone_photo(setup, name, frames, Focus::Table);
-        let Ok(model) = capture(name, &alone, &background, &density_against(&alone, &background), &plain) else {
+        let Some(model) = captured_model(setup, name, frames, Focus::Table) else {
             errors.push((name, f64::INFINITY));
             continue;
         };
         for k in 0..trials {
-            let ((x, y, theta), scene) = trial_photo(setup, name, k, frames, Focus::Table);
-            let d = density_against(&scene, &background);
             for (refine, out) in [(false, &mut errors), (true, &mut refined_errors)] {
                 if refine && setup.ci() {
                     continue;
                 }
-                let settings = ModelSettings { refine, ..ModelSettings::default() };
-                let Ok(found) = localize(&model, &scene, &background, &d, &settings, &DiscrepancySettings::default())
+                let ((x, y, theta), Some((ox, oy, found_theta))) =
+                    locate_trial(setup, &model, k, frames, Focus::Table, refine)
                 else {
                     out.push((name, f64::INFINITY));
                     continue;
                 };
-                let (ox, oy) = origin_of(&model, found.x, found.y, found.theta);
                 out.push((name, (ox - x).hypot(oy - y)));
                 if !refine && !is_cylinder(name) && short(name) {
-                    let yaw = wrap(found.theta - theta).abs();
+                    let yaw = wrap(found_theta - theta).abs();
                     // A box looks the same turned by π; the arch does not.
                     let yaw = if *name == "arch" { yaw } else { yaw.min(std::f64::consts::PI - yaw) };
                     yaw_worst = yaw_worst.max(yaw);
@@ -713,13 +730,8 @@ pub fn t5(setup: &Setup) -> Vec<Row> {
     let (trials, frames) = setup.pick((3u64, "spiral 64"), (1u64, "spiral 200"));
     let background = background_photo(setup, frames, Focus::Table);
     let plain = ModelSettings { refine: false, ..ModelSettings::default() };
-    let models: Vec<ObjectModel> = names
-        .iter()
-        .filter_map(|name| {
-            let alone = alone_photo(setup, name, frames, Focus::Table);
-            capture(name, &alone, &background, &density_against(&alone, &background), &plain).ok()
-        })
-        .collect();
+    let models: Vec<ObjectModel> =
+        names.iter().filter_map(|name| captured_model(setup, name, frames, Focus::Table)).collect();
     let refs: Vec<&ObjectModel> = models.iter().collect();
     let mut right = 0;
     let mut total: usize = 0;

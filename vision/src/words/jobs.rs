@@ -116,15 +116,15 @@ pub(super) fn run_long(
 ) -> Result<(), RuntimeError> {
     let mut table = jobs.lock().map_err(|_| poisoned(ctx))?;
     let polled = ctx.check(1, "a value", |a| Some(token_id(&a[0]))).ok().flatten();
-    if let Some(id) = polled {
-        let ours = table.running.get(&id).is_some_and(|j| j.machine == ctx.machine_name() && j.word == word);
-        if ours {
-            if table.running.get(&id).is_some_and(|j| !j.handle.is_finished()) {
-                let at = ctx.now() + POLL;
-                ctx.wait(inputs + 1, Some(at));
-                return Ok(());
-            }
-            let Some(job) = table.running.remove(&id) else { return Err(ctx.error("the job vanished")) };
+    let ours =
+        polled.filter(|id| table.running.get(id).is_some_and(|j| j.machine == ctx.machine_name() && j.word == word));
+    if let Some(id) = ours {
+        if table.running.get(&id).is_some_and(|j| !j.handle.is_finished()) {
+            let at = ctx.now() + POLL;
+            ctx.wait(inputs + 1, Some(at));
+            return Ok(());
+        }
+        if let Some(job) = table.running.remove(&id) {
             drop(table);
             ctx.drop_args(1);
             let result = job.handle.join().unwrap_or_else(|_| Err("the job stopped with a panic".into()));

@@ -20,7 +20,7 @@ use crate::model::{
 use crate::poses::{refine_poses, reset_poses, RefineSettings};
 use crate::reflection::{suppress_reflections, SuppressionMode};
 use crate::render::{render, NoProgress, Progress, RenderReport, RenderSettings};
-use crate::scene::{Quality, ScanSpec, SceneSpec};
+use crate::scene::{Quality, ScanOptions, ScanSpec, SceneSpec};
 use crate::stream::{CameraFeed, LoadOptions, RecordStats, Recorder, Stream};
 use crate::sweep::{planes, sweep, DepthRule, DepthSettings, MarginalWeight, SweepResult};
 use back_lang::{Ctx, Registry, RegistryError, RuntimeError, Value, WordPack};
@@ -430,7 +430,7 @@ fn synth_stream(ctx: &Ctx, s: &VisionState) -> Result<Work, RuntimeError> {
         if s.stream.cameras.get(&cam.id).is_some_and(|c| *c != cam) {
             return Err(format!("the stream's camera `{}` differs from the focused one", cam.id));
         }
-        let (synth, _) = spec.scan(&cam, &scan, Quality::Standard, &s.grid).map_err(msg)?;
+        let (synth, _) = spec.scan_frames(&cam, &scan, Quality::Standard, &ScanOptions::default()).map_err(msg)?;
         let n = synth.len();
         // Checked before the stream changes, so that a failure adds nothing.
         let mut stream = s.stream.clone();
