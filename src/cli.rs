@@ -23,6 +23,10 @@ pub struct Options {
     pub focus: Option<String>,
     /// `--fast`: the sim clock runs as fast as possible (lockstep).
     pub fast: bool,
+    /// `--serve`: the machines' topics on the ROS 2 graph (robots.md §8.3).
+    pub serve: bool,
+    /// `--domain N`: the ROS 2 domain id (default: the configs' `[ros2] domain_id`, else 0).
+    pub domain: Option<u16>,
 }
 
 impl Options {
@@ -71,7 +75,8 @@ robots (robots.md §2.1):
                                ardrone, or a shipped config such as baxter_left), on the simulator
   back --config FILE [PROG …]  the same from config files (repeat --config for more)
   back config show --robot NAME | --config FILE …   print the resolved configs as TOML
-  robot options: --backend sim|ros2, --scene FILE, --focus NAME, --fast (lockstep sim clock)
+  robot options: --backend sim|ros2, --scene FILE, --focus NAME, --fast (lockstep sim clock),
+                 --serve (the machines' topics on ROS 2, robots.md §8.3), --domain N (ROS 2 domain)
 
 options:
   --stack        after the run, print the data stack to stdout, one repr per line
@@ -115,6 +120,16 @@ pub fn parse(args: Vec<String>) -> Result<Command, String> {
             "--scene" => opts.scene = Some(it.next().ok_or("--scene needs a file")?),
             "--focus" => opts.focus = Some(it.next().ok_or("--focus needs a machine name")?),
             "--fast" => opts.fast = true,
+            "--serve" => opts.serve = true,
+            "--domain" => {
+                let d = it.next().ok_or("--domain needs a number")?;
+                opts.domain = Some(
+                    d.parse()
+                        .ok()
+                        .filter(|&d: &u16| d <= 232)
+                        .ok_or(format!("--domain: `{d}` is not a domain id (0 to 232)"))?,
+                );
+            }
             "-h" | "--help" => return Ok(Command::Help),
             "-V" | "--version" => return Ok(Command::Version),
             "-" => opts.inputs.push(Input::Stdin),

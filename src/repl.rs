@@ -126,6 +126,12 @@ impl Host {
         }
     }
 
+    /// Whether the machines are on the ROS 2 graph: then rounds run even while the REPL waits,
+    /// so programs from other processes arrive.
+    fn serving(&self) -> bool {
+        matches!(self, Host::Robots { s, .. } if s.serving())
+    }
+
     fn set_focus(&mut self, name: &str) -> String {
         match self {
             Host::One(_) => "`:machine` needs robot machines (start with --robot or --config)".into(),
@@ -283,11 +289,19 @@ fn machine_thread(
     };
     let _ = flag_tx.send(Ok(interrupt.clone()));
     let mut session = Session { tx, printer, busy, interrupt, settle_at: None, running: false };
+    // While serving, rounds go on between lines; this is how long to wait for a line first.
+    let mut background_wait = Duration::from_millis(10);
     loop {
         let cmd = if session.running {
             match rx.try_recv() {
                 Ok(c) => Some(c),
                 Err(std::sync::mpsc::TryRecvError::Empty) => None,
+                Err(_) => return,
+            }
+        } else if host.serving() {
+            match rx.recv_timeout(background_wait) {
+                Ok(c) => Some(c),
+                Err(std::sync::mpsc::RecvTimeoutError::Timeout) => None,
                 Err(_) => return,
             }
         } else {
@@ -300,6 +314,13 @@ fn machine_thread(
             session.command(&mut host, c);
         }
         if !session.running {
+            if host.serving() {
+                background_wait = match host.tick(&session.printer) {
+                    Tick::Waiting(deadline) => Duration::from_secs_f64((deadline - host.vm().now()).clamp(0.0, 0.01)),
+                    Tick::Yielded | Tick::Budget => Duration::ZERO,
+                    _ => Duration::from_millis(10),
+                };
+            }
             continue;
         }
         session.busy.store(true, Ordering::Relaxed);
@@ -394,6 +415,7 @@ pub fn main(opts: &Options) -> i32 {
             let tag = Some((vm.name().to_string(), focus2.clone()));
             vm.set_output(Box::new(PrinterSink { buf: vec![], printer: printer.clone(), tag }));
         }
+        crate::robots::serve(&mut s, &o).map_err(|(m, _)| crate::robots::marked("back", &m))?;
         if let Ok(mut f) = focus2.lock() {
             *f = s.machines[s.focus].name().to_string();
         }

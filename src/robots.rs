@@ -41,6 +41,29 @@ pub fn session(opts: &Options) -> Result<RobotSession, (String, i32)> {
     Ok(s)
 }
 
+/// `--serve` (or a ros2 config): the machines' topics on the ROS 2 graph, on the domain of
+/// `--domain` or the configs, on the configs' network (loopback unless they say otherwise).
+/// Call after the machines' outputs are set: the console topics tap them.
+pub fn serve(s: &mut RobotSession, opts: &Options) -> Result<(), (String, i32)> {
+    let ros2_config = s.robots.iter().any(|r| r.borrow().handles.config.backend == Backend::Ros2);
+    if !opts.serve && !ros2_config {
+        return Ok(());
+    }
+    #[cfg(feature = "ros2")]
+    {
+        let first = s.robots.first().map(|r| r.borrow().handles.config.clone());
+        let ros2 = first.as_ref().and_then(|c| c.config.ros2.clone()).unwrap_or_default();
+        let domain = opts.domain.unwrap_or(ros2.domain_id.unwrap_or(0) as u16);
+        let network = back_robots::ros2::NetworkChoice::from_config(ros2.network.as_ref());
+        s.serve(domain, &network).map_err(|m| (format!("--serve: {m}"), 2))?;
+        let names: Vec<&str> = s.machines.iter().map(|m| m.name()).collect();
+        eprintln!("back: serving {} on ROS 2 domain {domain}", names.join(", "));
+        Ok(())
+    }
+    #[cfg(not(feature = "ros2"))]
+    Err(("--serve needs `back` built with the `ros2` feature".into(), 2))
+}
+
 /// A start-up failure as printed: one `WHO: ` line per error (configs report all of theirs).
 pub fn marked(who: &str, message: &str) -> String {
     message.lines().map(|l| format!("{who}: {l}\n")).collect()
@@ -102,6 +125,10 @@ pub fn run(opts: &Options) -> i32 {
     for vm in &mut s.machines {
         vm.set_output(Box::new(std::io::stdout()));
     }
+    if let Err((m, code)) = serve(&mut s, opts) {
+        eprint!("{}", marked("back", &m));
+        return code;
+    }
     // Ctrl-C is the e-stop (§5.2): every robot holds, every machine pauses, and the run ends.
     let flag = s.interrupt_handle();
     let pressed = Arc::new(AtomicBool::new(false));
@@ -110,9 +137,11 @@ pub fn run(opts: &Options) -> i32 {
         flag.store(true, Ordering::SeqCst);
         seen.store(true, Ordering::SeqCst);
     });
+    // Served machines keep wall-time pace (§2.2): other processes talk to them.
+    let fast = opts.fast && !s.serving();
     let stopped = |code: Option<i32>| if pressed.load(Ordering::SeqCst) { Some(130) } else { code };
     // Preludes and start programs first.
-    if let Some(code) = stopped(settle(&mut s, opts.fast)) {
+    if let Some(code) = stopped(settle(&mut s, fast)) {
         return code;
     }
     for input in &opts.inputs {
@@ -128,7 +157,7 @@ pub fn run(opts: &Options) -> i32 {
             eprint!("{}", e.render());
             return 1;
         }
-        if let Some(code) = stopped(settle(&mut s, opts.fast)) {
+        if let Some(code) = stopped(settle(&mut s, fast)) {
             return code;
         }
     }

@@ -10,6 +10,8 @@ pub mod config;
 pub mod drone;
 pub mod kinematics;
 pub mod pr2;
+#[cfg(feature = "ros2")]
+pub mod ros2;
 mod side;
 pub mod sim;
 pub mod words;

@@ -353,6 +353,12 @@ impl Vm {
         self.m.out = out;
     }
 
+    /// Puts `out` in place of the machine's output and hands back the old one (a host wraps
+    /// it, e.g. to copy console lines elsewhere).
+    pub fn replace_output(&mut self, out: Box<dyn Write>) -> Box<dyn Write> {
+        std::mem::replace(&mut self.m.out, out)
+    }
+
     pub fn set_clock(&mut self, clock: Box<dyn Clock>) {
         self.m.clock = clock;
     }

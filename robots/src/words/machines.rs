@@ -2,7 +2,7 @@
 //! `waitUntilMachineIdle` and the e-stop.
 
 use super::wait::{self, Wait};
-use super::{fail, w, Needs, RobotWord};
+use super::{fail, w, Needs, RobotRef, RobotWord};
 use crate::capability::RobotError;
 use back_lang::{Ctx, RuntimeError, Value};
 
@@ -41,7 +41,7 @@ pub const WORDS: &[RobotWord] = &[
         let Some(other) = other else {
             return Err(c.error(format!("config `{}` has no other_arm", r.borrow().name())));
         };
-        send(c, &text, &other)?;
+        send(c, r, &text, &other)?;
         c.drop_args(1);
         Ok(())
     }),
@@ -73,6 +73,13 @@ pub const WORDS: &[RobotWord] = &[
 ];
 
 /// Queues a program for another machine, with the §2.3 error.
-fn send(ctx: &mut Ctx, text: &str, to: &str) -> Result<(), RuntimeError> {
-    ctx.send_program(text, to).map_err(|_| fail(ctx, RobotError::NoMachine { name: to.into(), ros2_off: true }))
+fn send(ctx: &mut Ctx, robot: &RobotRef, text: &str, to: &str) -> Result<(), RuntimeError> {
+    let messaging = robot.borrow().shared.messaging_on();
+    ctx.send_program(text, to).map_err(|m| {
+        if messaging {
+            ctx.error(m.trim_start_matches("`sendProgram`: ").to_string())
+        } else {
+            fail(ctx, RobotError::NoMachine { name: to.into(), ros2_off: true })
+        }
+    })
 }

@@ -7,15 +7,19 @@ mod end_effector;
 mod head;
 mod machines;
 mod paths;
+#[cfg(feature = "ros2")]
+mod serve;
 mod session;
 mod setup;
 mod sim;
 mod state;
 mod wait;
 
+#[cfg(feature = "ros2")]
+pub use serve::{pose_msg, pose_of};
 pub use session::{prelude, Event, MachineSetup, RobotSession, SessionError};
 pub use setup::{install_all, packs, robot_builtins, scene_for, session_for_robot};
-pub use state::{MachineStatus, RobotMachine, RobotRef, Shared};
+pub use state::{MachineStatus, RemoteStatus, RobotMachine, RobotRef, Shared};
 pub use wait::Wait;
 
 /// Starts one of the robot waits with a timeout (robot packs use it).

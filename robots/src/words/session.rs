@@ -61,6 +61,9 @@ pub struct RobotSession {
     interrupt: Arc<AtomicBool>,
     /// Called after every world step (the `back` binary pumps the vision recorder here).
     step_hooks: Vec<Box<dyn FnMut()>>,
+    /// The machine topics on the ROS 2 graph, once `serve` ran.
+    #[cfg(feature = "ros2")]
+    serve: Option<super::serve::Serve>,
 }
 
 /// The prelude of a robot kind (robots.md §1), run on each of its machines at start.
@@ -115,6 +118,8 @@ impl RobotSession {
             last: (0..n).map(|_| None).collect(),
             interrupt: Arc::new(AtomicBool::new(false)),
             step_hooks: vec![],
+            #[cfg(feature = "ros2")]
+            serve: None,
         };
         // Preludes, then each config's `start` program; nothing else moves at start-up.
         for (i, cfg) in configs.iter().enumerate() {
@@ -158,6 +163,15 @@ impl RobotSession {
             self.estop();
             events.push(Event::EStop);
         }
+        #[cfg(feature = "ros2")]
+        if let Some(serve) = &mut self.serve {
+            if serve.inbound(&mut self.machines, &self.robots, &self.shared.post) && !self.shared.estop.engaged() {
+                // Another process's e-stop: the same effect here, without echoing it back.
+                self.shared.estop.engage();
+                self.apply_estop();
+                events.push(Event::EStop);
+            }
+        }
         for i in 0..self.machines.len() {
             let vm = &mut self.machines[i];
             for e in vm.deliver_mail() {
@@ -177,10 +191,60 @@ impl RobotSession {
             self.last[i] = Some(t);
             if self.shared.estop_requested.swap(false, Ordering::SeqCst) {
                 self.apply_estop();
+                self.announce_estop();
                 events.push(Event::EStop);
             }
         }
+        #[cfg(feature = "ros2")]
+        if let Some(serve) = &mut self.serve {
+            let errors: Vec<(String, String)> = events
+                .iter()
+                .filter_map(|e| match e {
+                    Event::MailError(n, e) => Some((n.clone(), e.render())),
+                    Event::Error(n, e) => Some((n.clone(), e.render())),
+                    _ => None,
+                })
+                .collect();
+            serve.outbound(&self.machines, &self.robots, &errors);
+        }
         events
+    }
+
+    /// Tells other processes of an e-stop engaged here (`/back/estop`, §5.2).
+    fn announce_estop(&self) {
+        #[cfg(feature = "ros2")]
+        if let Some(serve) = &self.serve {
+            serve.send_estop();
+        }
+    }
+
+    /// Serves every machine's topics on the ROS 2 graph (§8.3) and routes `sendProgram` to
+    /// machines of other processes. Front ends call it after setting the machines' outputs,
+    /// which it taps for the console topics.
+    #[cfg(feature = "ros2")]
+    pub fn serve(&mut self, domain: u16, network: &crate::ros2::NetworkChoice) -> Result<(), String> {
+        if self.serve.is_some() {
+            return Ok(());
+        }
+        let serve = super::serve::Serve::start(&mut self.machines, &self.robots, &self.shared.post, domain, network)?;
+        if let Ok(mut r) = self.shared.remote.lock() {
+            *r = Some(Arc::new(super::serve::RemoteIdle(serve.remote())));
+        }
+        self.serve = Some(serve);
+        Ok(())
+    }
+
+    /// Whether the machines are on the ROS 2 graph.
+    pub fn serving(&self) -> bool {
+        self.serving_domain().is_some()
+    }
+
+    /// The ROS 2 domain the machines are served on, if they are.
+    pub fn serving_domain(&self) -> Option<u16> {
+        #[cfg(feature = "ros2")]
+        return self.serve.as_ref().map(|s| s.domain());
+        #[cfg(not(feature = "ros2"))]
+        None
     }
 
     /// §5.2: every robot holds, every machine pauses and prints `E-STOP`.
@@ -199,6 +263,7 @@ impl RobotSession {
     pub fn estop(&mut self) {
         self.shared.request_estop();
         self.apply_estop();
+        self.announce_estop();
         self.shared.estop_requested.store(false, Ordering::SeqCst);
     }
 

@@ -25,11 +25,25 @@ pub struct Shared {
     pub estop_requested: AtomicBool,
     pub status: Mutex<HashMap<String, MachineStatus>>,
     pub post: Arc<PostOffice>,
+    /// Machines of other processes (ROS 2 messaging, §2.3), when it is on.
+    pub remote: Mutex<Option<Arc<dyn RemoteStatus>>>,
+}
+
+/// What a process can tell of machines in other processes.
+pub trait RemoteStatus: Send + Sync {
+    /// §2.3: idle, and has received every program this process sent it.
+    fn is_idle(&self, name: &str) -> bool;
 }
 
 impl Shared {
     pub fn new(estop: Arc<crate::capability::EStop>, post: Arc<PostOffice>) -> Arc<Shared> {
-        Arc::new(Shared { estop, estop_requested: AtomicBool::new(false), status: Mutex::new(HashMap::new()), post })
+        Arc::new(Shared {
+            estop,
+            estop_requested: AtomicBool::new(false),
+            status: Mutex::new(HashMap::new()),
+            post,
+            remote: Mutex::new(None),
+        })
     }
 
     pub fn request_estop(&self) {
@@ -38,9 +52,19 @@ impl Shared {
     }
 
     /// A machine is idle: nothing on its call stack and nothing in its inbox.
+    /// A machine of another process counts when ROS 2 messaging is on (`None`: no such
+    /// machine here and messaging is off).
     pub fn is_idle(&self, name: &str) -> Option<bool> {
-        let s = self.status.lock().ok()?.get(name).copied()?;
-        Some(s.idle && !self.post.pending(name))
+        let local = self.status.lock().ok()?.get(name).copied();
+        match local {
+            Some(s) => Some(s.idle && !self.post.pending(name)),
+            None => self.remote.lock().ok()?.as_ref().map(|r| r.is_idle(name)),
+        }
+    }
+
+    /// Whether machines of other processes are reachable.
+    pub fn messaging_on(&self) -> bool {
+        self.remote.lock().map(|r| r.is_some()).unwrap_or(false)
     }
 }
 

@@ -1,0 +1,198 @@
+//! Machines on the ROS 2 graph between processes (robots.md §8.3, §10 tests 55–58), over real
+//! DDS on loopback: each test takes its own domain id, and every participant, ours and the
+//! `back` processes', is limited to 127.0.0.1 (§8.1).
+#![cfg(feature = "ros2")]
+
+use back_robots::ros2::{
+    drain, machine_topic, test_domain, MachineState, NetworkChoice, Publisher, RosNode, StringMsg, Subscription,
+};
+use std::io::Read;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// A `back` process, killed when the test ends however it ends.
+struct Back {
+    child: Child,
+}
+
+impl Back {
+    /// `back ARGS…` with stdin held open (a REPL that waits for lines), output captured.
+    fn start(args: &[&str]) -> Back {
+        let child = Command::new(env!("CARGO_BIN_EXE_back"))
+            .args(args)
+            .env("HOME", std::env::temp_dir())
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("back starts");
+        Back { child }
+    }
+
+    /// Kills the process and returns what it printed (stdout, stderr).
+    fn finish(mut self) -> (String, String) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+        let mut out = String::new();
+        let mut err = String::new();
+        if let Some(o) = self.child.stdout.as_mut() {
+            let _ = o.read_to_string(&mut out);
+        }
+        if let Some(e) = self.child.stderr.as_mut() {
+            let _ = e.read_to_string(&mut err);
+        }
+        (out, err)
+    }
+}
+
+impl Drop for Back {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// The test's own participant.
+struct Peer {
+    node: RosNode,
+}
+
+impl Peer {
+    fn new(domain: u16) -> Peer {
+        Peer { node: RosNode::new(domain, &NetworkChoice::Loopback).expect("a loopback participant") }
+    }
+
+    fn states(&self, machine: &str) -> Subscription<MachineState> {
+        self.node.subscription(&machine_topic(machine, "state"), false).expect("state subscription")
+    }
+
+    fn console(&self, machine: &str) -> Subscription<StringMsg> {
+        self.node.subscription(&machine_topic(machine, "console"), true).expect("console subscription")
+    }
+
+    /// A program publisher, matched with the machine's subscriber.
+    fn program(&self, machine: &str) -> Publisher<StringMsg> {
+        let p = self.node.publisher(&machine_topic(machine, "program"), 32).expect("program publisher");
+        assert!(
+            self.node.wait_for_subscriber(&p, Duration::from_secs(10)),
+            "{machine} never subscribed to its program topic"
+        );
+        p
+    }
+}
+
+/// Waits up to `limit` for a state that satisfies `want`; panics with the last one seen.
+fn wait_state(sub: &Subscription<MachineState>, limit: Duration, want: impl Fn(&MachineState) -> bool) -> MachineState {
+    let end = Instant::now() + limit;
+    let mut last = None;
+    while Instant::now() < end {
+        let (got, bad) = drain(sub, "state");
+        assert!(bad.is_empty(), "{bad:?}");
+        for s in got {
+            if want(&s) {
+                return s;
+            }
+            last = Some(s);
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    panic!("no matching state within {limit:?}; last: {last:#?}");
+}
+
+/// The target's x from a state's `state_string` (`target px py pz qx qy qz qw`).
+fn target_x(s: &MachineState) -> f64 {
+    let line = s.state_string.lines().find(|l| l.starts_with("target ")).expect("a target line");
+    line.split_whitespace().nth(1).and_then(|x| x.parse().ok()).expect("a number")
+}
+
+#[test]
+fn a_served_machine_publishes_its_state_and_runs_programs_from_the_graph() {
+    let domain = test_domain();
+    let d = domain.to_string();
+    let back = Back::start(&["--robot", "baxter_left", "--serve", "--domain", &d]);
+    let peer = Peer::new(domain);
+    let states = peer.states("baxter_left");
+    let console = peer.console("baxter_left");
+    let first = wait_state(&states, Duration::from_secs(20), |s| !s.words.is_empty());
+    assert_eq!((first.machine.as_str(), first.robot_kind.as_str()), ("baxter_left", "baxter"));
+    assert!(first.words.iter().any(|w| w == "xUp"), "the word list has xUp");
+    assert!(!first.zero_g && !first.paused && !first.estop);
+    let x0 = target_x(&first);
+
+    let program = peer.program("baxter_left");
+    program.publish(StringMsg { data: "1 \"a\" zeroGOn".into() }).expect("publish");
+    let s = wait_state(&states, Duration::from_secs(10), |s| s.zero_g);
+    assert_eq!(s.data_stack, ["1", "\"a\""]);
+    assert!(s.received_programs >= 1);
+
+    program
+        .publish(StringMsg { data: "zeroGOff clearData 0.02 setGridSize xUp \"moved\" print".into() })
+        .expect("publish");
+    let s = wait_state(&states, Duration::from_secs(10), |s| !s.zero_g && s.data_stack.is_empty());
+    assert!((target_x(&s) - (x0 + 0.02)).abs() < 1e-3, "target x {} after xUp from {x0}", target_x(&s));
+
+    // Console lines arrive, errors among them.
+    program.publish(StringMsg { data: "nosuchword".into() }).expect("publish");
+    let end = Instant::now() + Duration::from_secs(10);
+    let mut lines = vec![];
+    while Instant::now() < end
+        && !(lines.iter().any(|l: &String| l == "moved") && lines.iter().any(|l| l.contains("nosuchword")))
+    {
+        lines.extend(drain(&console, "console").0.into_iter().map(|m| m.data));
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(lines.iter().any(|l| l == "moved"), "console: {lines:?}");
+    assert!(lines.iter().any(|l| l.contains("nosuchword")), "the compile error reaches the console: {lines:?}");
+
+    // At most 10 states a second.
+    let t0 = Instant::now();
+    let mut n = 0;
+    while t0.elapsed() < Duration::from_secs(2) {
+        n += drain(&states, "state").0.len();
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!((5..=22).contains(&n), "{n} states in 2 s");
+    let (_, err) = back.finish();
+    assert!(err.contains(&format!("serving baxter_left on ROS 2 domain {domain}")), "{err}");
+}
+
+#[test]
+fn send_program_reaches_a_machine_of_another_process_and_waits_until_it_is_idle() {
+    let domain = test_domain();
+    let d = domain.to_string();
+    let right = Back::start(&["--robot", "baxter_right", "--serve", "--domain", &d]);
+    let peer = Peer::new(domain);
+    let states = peer.states("baxter_right");
+    let before = wait_state(&states, Duration::from_secs(20), |_| true);
+    let x0 = target_x(&before);
+    let sent = Instant::now();
+    let left = Command::new(env!("CARGO_BIN_EXE_back"))
+        .args(["--robot", "baxter_left", "--serve", "--domain", &d, "-e"])
+        .arg("\"0.5 waitForSeconds 0.03 setGridSize xUp\" \"baxter_right\" sendProgram \"baxter_right\" waitUntilMachineIdle \"idle\" print")
+        .env("HOME", std::env::temp_dir())
+        .stdin(Stdio::null())
+        .output()
+        .expect("back runs");
+    let out = String::from_utf8_lossy(&left.stdout);
+    assert!(left.status.success(), "{out}\n{}", String::from_utf8_lossy(&left.stderr));
+    assert_eq!(out.trim(), "idle");
+    // The sender waited for the program's 0.5 s wait on the other side.
+    assert!(sent.elapsed() >= Duration::from_millis(500));
+    // The program ran on the other side (its states queued here since `before` show it).
+    wait_state(&states, Duration::from_secs(5), |s| (target_x(s) - (x0 + 0.03)).abs() < 1e-3);
+    drop(right);
+}
+
+#[test]
+fn send_program_to_nobody_is_a_clear_error_once_messaging_is_on() {
+    let d = test_domain().to_string();
+    let out = Command::new(env!("CARGO_BIN_EXE_back"))
+        .args(["--robot", "baxter_left", "--serve", "--domain", &d, "-e", "1 \"xUp\" \"pr2_head\" sendProgram"])
+        .env("HOME", std::env::temp_dir())
+        .stdin(Stdio::null())
+        .output()
+        .expect("back runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("`sendProgram`: nobody subscribes to /back/pr2_head/program"), "{err}");
+}
