@@ -3,6 +3,8 @@
 mod cli;
 mod config_cmd;
 mod machine;
+#[cfg(feature = "ros2")]
+mod remote;
 mod repl;
 mod robots;
 mod run;
@@ -20,6 +22,13 @@ fn main() {
         Ok(cli::Command::Config(args)) => config_cmd::main(&args),
         Ok(cli::Command::VisionEval(args)) => {
             back_vision::eval::main(&args, &back_vision::progress_bar::Bar::new(0, "targets"))
+        }
+        #[cfg(feature = "ros2")]
+        Ok(cli::Command::Remote(args)) => remote::main(&args),
+        #[cfg(not(feature = "ros2"))]
+        Ok(cli::Command::Remote(_)) => {
+            eprintln!("back: `remote` needs `back` built with the `ros2` feature");
+            2
         }
         Ok(cli::Command::Reserved(name)) => {
             eprintln!("back: `{name}` is not part of this build yet (it arrives with its own issue)");

@@ -19,9 +19,9 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 /// Where program output and reports go: above the prompt when rustyline can, else stdout.
-type Printer = Arc<Mutex<Option<Box<dyn ExternalPrinter + Send>>>>;
+pub(crate) type Printer = Arc<Mutex<Option<Box<dyn ExternalPrinter + Send>>>>;
 
-fn show(printer: &Printer, text: String) {
+pub(crate) fn show(printer: &Printer, text: String) {
     if text.is_empty() {
         return;
     }

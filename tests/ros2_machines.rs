@@ -3,6 +3,7 @@
 //! `back` processes', is limited to 127.0.0.1 (§8.1).
 #![cfg(feature = "ros2")]
 
+use back_robots::config::{load_configs, resolve_robot};
 use back_robots::ros2::{
     drain, machine_topic, test_domain, MachineState, NetworkChoice, Publisher, RosNode, StringMsg, Subscription,
 };
@@ -195,4 +196,37 @@ fn send_program_to_nobody_is_a_clear_error_once_messaging_is_on() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("`sendProgram`: nobody subscribes to /back/pr2_head/program"), "{err}");
+}
+
+#[test]
+fn back_remote_sends_lines_and_shows_the_console_and_the_stack() {
+    let domain = test_domain();
+    let d = domain.to_string();
+    let _served = Back::start(&["--robot", "baxter_left", "--serve", "--domain", &d]);
+    let mut remote = Command::new(env!("CARGO_BIN_EXE_back"))
+        .args(["remote", "baxter_left", "--domain", &d])
+        .env("HOME", std::env::temp_dir())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("back remote starts");
+    {
+        use std::io::Write;
+        let mut stdin = remote.stdin.take().expect("stdin");
+        stdin.write_all(b"0.02 setGridSize xUp\n\"from remote\" print\ncurrentPose\n").expect("lines");
+    }
+    let out = remote.wait_with_output().expect("back remote ends at end of input");
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}\n{}", String::from_utf8_lossy(&out.stderr));
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines.contains(&"from remote"), "{text}");
+    // The last stack line holds the moved target: home x + 0.02.
+    let last = lines.iter().rev().find(|l| l.starts_with("stack:")).expect("a stack line");
+    let parts: Vec<&str> = last.split_whitespace().collect();
+    assert_eq!(parts.last(), Some(&"createEEPose"), "{last}");
+    let x: f64 = parts[1].parse().expect("px");
+    let configs = load_configs(&resolve_robot("baxter_left").expect("shipped"), None, None).expect("valid");
+    let home = configs[0].config.end_effector.as_ref().and_then(|e| e.home).expect("a home pose");
+    assert!((x - (home[0] + 0.02)).abs() < 1e-9, "{last} (home x {})", home[0]);
 }
