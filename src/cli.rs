@@ -45,6 +45,8 @@ pub enum Command {
     Config(Vec<String>),
     /// `back vision-eval …`: the light-field acceptance evaluation (vision.md §22).
     VisionEval(Vec<String>),
+    /// `back sim --config FILE …`: the simulator as a ROS 2 node (robots.md §8.5).
+    Sim(Vec<String>),
     /// `back remote NAME …`: a REPL for a machine of another process (robots.md §8.5).
     Remote(Vec<String>),
     /// A subcommand named by the spec that a later issue builds.
@@ -77,6 +79,8 @@ robots (robots.md §2.1):
                                ardrone, or a shipped config such as baxter_left), on the simulator
   back --config FILE [PROG …]  the same from config files (repeat --config for more)
   back config show --robot NAME | --config FILE …   print the resolved configs as TOML
+  back sim --config FILE … [--robot NAME] [--scene FILE] [--domain N] [--test-hooks]
+                               the simulator of those configs as a ROS 2 node (SIGINT stops it)
   back remote NAME [--domain N]  a REPL for machine NAME of another process, over ROS 2
   robot options: --backend sim|ros2, --scene FILE, --focus NAME, --fast (lockstep sim clock),
                  --serve (the machines' topics on ROS 2, robots.md §8.3), --domain N (ROS 2 domain)
@@ -100,6 +104,7 @@ pub fn parse(args: Vec<String>) -> Result<Command, String> {
                 "config" => Command::Config(args[1..].to_vec()),
                 "vision-eval" => Command::VisionEval(args[1..].to_vec()),
                 "remote" => Command::Remote(args[1..].to_vec()),
+                "sim" => Command::Sim(args[1..].to_vec()),
                 other => Command::Reserved(other.to_string()),
             });
         }
@@ -171,7 +176,8 @@ mod tests {
     #[test]
     fn subcommands_and_errors() {
         assert!(matches!(parse(vec!["test".into()]), Ok(Command::Test(_))));
-        assert!(matches!(parse(vec!["sim".into()]), Ok(Command::Reserved(_))));
+        assert!(matches!(parse(vec!["sim".into()]), Ok(Command::Sim(_))));
+        assert!(matches!(parse(vec!["eval".into()]), Ok(Command::Reserved(_))));
         assert!(matches!(parse(vec!["./sim".into()]), Ok(Command::Run(_))));
         assert!(parse(vec!["--bogus".into()]).is_err());
         assert!(parse(vec!["-e".into()]).is_err());

@@ -8,6 +8,8 @@ mod remote;
 mod repl;
 mod robots;
 mod run;
+#[cfg(feature = "ros2")]
+mod sim_cmd;
 mod test_runner;
 mod vision_bridge;
 
@@ -25,6 +27,13 @@ fn main() {
         }
         #[cfg(feature = "ros2")]
         Ok(cli::Command::Remote(args)) => remote::main(&args),
+        #[cfg(feature = "ros2")]
+        Ok(cli::Command::Sim(args)) => sim_cmd::main(&args),
+        #[cfg(not(feature = "ros2"))]
+        Ok(cli::Command::Sim(_)) => {
+            eprintln!("back: `sim` needs `back` built with the `ros2` feature");
+            2
+        }
         #[cfg(not(feature = "ros2"))]
         Ok(cli::Command::Remote(_)) => {
             eprintln!("back: `remote` needs `back` built with the `ros2` feature");

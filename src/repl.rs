@@ -416,6 +416,9 @@ pub fn main(opts: &Options) -> i32 {
             vm.set_output(Box::new(PrinterSink { buf: vec![], printer: printer.clone(), tag }));
         }
         crate::robots::serve(&mut s, &o).map_err(|(m, _)| crate::robots::marked("back", &m))?;
+        for notice in s.wait_for_robots(crate::robots::ROBOT_WAIT) {
+            show(printer, format!("back: {notice}"));
+        }
         if let Ok(mut f) = focus2.lock() {
             *f = s.machines[s.focus].name().to_string();
         }

@@ -25,8 +25,14 @@ pub fn session(opts: &Options) -> Result<RobotSession, (String, i32)> {
         None => None,
         Some(b) => Some(Backend::parse(b).ok_or((format!("unknown backend `{b}` (expected sim or ros2)"), 2))?),
     };
-    let configs = load_configs(&sources, backend, opts.scene.clone())
+    let mut configs = load_configs(&sources, backend, opts.scene.clone())
         .map_err(|errs| (errs.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("\n"), 2))?;
+    // `--domain` overrides every config's `[ros2] domain_id`.
+    if let Some(d) = opts.domain {
+        for c in &mut configs {
+            c.config.ros2.get_or_insert_default().domain_id = Some(d as u32);
+        }
+    }
     let scene = scene_for(&configs, opts.scene.as_deref()).map_err(|m| (m, 2))?;
     let no_stdlib = opts.no_stdlib;
     let mut s =
@@ -40,6 +46,10 @@ pub fn session(opts: &Options) -> Result<RobotSession, (String, i32)> {
     }
     Ok(s)
 }
+
+/// How long a start waits for the first state of robots driven over ROS 2 (§4.6's fresh-state
+/// wait).
+pub const ROBOT_WAIT: Duration = Duration::from_secs(5);
 
 /// `--serve` (or a ros2 config): the machines' topics on the ROS 2 graph, on the domain of
 /// `--domain` or the configs, on the configs' network (loopback unless they say otherwise).
@@ -128,6 +138,9 @@ pub fn run(opts: &Options) -> i32 {
     if let Err((m, code)) = serve(&mut s, opts) {
         eprint!("{}", marked("back", &m));
         return code;
+    }
+    for notice in s.wait_for_robots(ROBOT_WAIT) {
+        eprintln!("back: {notice}");
     }
     // Ctrl-C is the e-stop (§5.2): every robot holds, every machine pauses, and the run ends.
     let flag = s.interrupt_handle();

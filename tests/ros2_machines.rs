@@ -3,108 +3,14 @@
 //! `back` processes', is limited to 127.0.0.1 (§8.1).
 #![cfg(feature = "ros2")]
 
+#[path = "common/ros2.rs"]
+mod ros2_common;
+
 use back_robots::config::{load_configs, resolve_robot};
-use back_robots::ros2::{
-    drain, machine_topic, test_domain, MachineState, NetworkChoice, Publisher, RosNode, StringMsg, Subscription,
-};
-use std::io::Read;
-use std::process::{Child, Command, Stdio};
+use back_robots::ros2::{drain, test_domain, StringMsg};
+use ros2_common::{target_x, wait_state, Back, Peer};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-/// A `back` process, killed when the test ends however it ends.
-struct Back {
-    child: Child,
-}
-
-impl Back {
-    /// `back ARGS…` with stdin held open (a REPL that waits for lines), output captured.
-    fn start(args: &[&str]) -> Back {
-        let child = Command::new(env!("CARGO_BIN_EXE_back"))
-            .args(args)
-            .env("HOME", std::env::temp_dir())
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("back starts");
-        Back { child }
-    }
-
-    /// Kills the process and returns what it printed (stdout, stderr).
-    fn finish(mut self) -> (String, String) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-        let mut out = String::new();
-        let mut err = String::new();
-        if let Some(o) = self.child.stdout.as_mut() {
-            let _ = o.read_to_string(&mut out);
-        }
-        if let Some(e) = self.child.stderr.as_mut() {
-            let _ = e.read_to_string(&mut err);
-        }
-        (out, err)
-    }
-}
-
-impl Drop for Back {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-/// The test's own participant.
-struct Peer {
-    node: RosNode,
-}
-
-impl Peer {
-    fn new(domain: u16) -> Peer {
-        Peer { node: RosNode::new(domain, &NetworkChoice::Loopback).expect("a loopback participant") }
-    }
-
-    fn states(&self, machine: &str) -> Subscription<MachineState> {
-        self.node.subscription(&machine_topic(machine, "state"), false).expect("state subscription")
-    }
-
-    fn console(&self, machine: &str) -> Subscription<StringMsg> {
-        self.node.subscription(&machine_topic(machine, "console"), true).expect("console subscription")
-    }
-
-    /// A program publisher, matched with the machine's subscriber.
-    fn program(&self, machine: &str) -> Publisher<StringMsg> {
-        let p = self.node.publisher(&machine_topic(machine, "program"), 32).expect("program publisher");
-        assert!(
-            self.node.wait_for_subscriber(&p, Duration::from_secs(10)),
-            "{machine} never subscribed to its program topic"
-        );
-        p
-    }
-}
-
-/// Waits up to `limit` for a state that satisfies `want`; panics with the last one seen.
-fn wait_state(sub: &Subscription<MachineState>, limit: Duration, want: impl Fn(&MachineState) -> bool) -> MachineState {
-    let end = Instant::now() + limit;
-    let mut last = None;
-    while Instant::now() < end {
-        let (got, bad) = drain(sub, "state");
-        assert!(bad.is_empty(), "{bad:?}");
-        for s in got {
-            if want(&s) {
-                return s;
-            }
-            last = Some(s);
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    panic!("no matching state within {limit:?}; last: {last:#?}");
-}
-
-/// The target's x from a state's `state_string` (`target px py pz qx qy qz qw`).
-fn target_x(s: &MachineState) -> f64 {
-    let line = s.state_string.lines().find(|l| l.starts_with("target ")).expect("a target line");
-    line.split_whitespace().nth(1).and_then(|x| x.parse().ok()).expect("a number")
-}
 
 #[test]
 fn a_served_machine_publishes_its_state_and_runs_programs_from_the_graph() {

@@ -120,6 +120,30 @@ pub struct Pose {
 }
 ros_message!(Pose, "geometry_msgs", "Pose");
 
+impl Pose {
+    /// A pose value as its message.
+    pub fn from_isometry(p: &nalgebra::Isometry3<f64>) -> Pose {
+        let (t, q) = (p.translation.vector, p.rotation.coords);
+        Pose { position: Point { x: t.x, y: t.y, z: t.z }, orientation: Quaternion { x: q.x, y: q.y, z: q.z, w: q.w } }
+    }
+
+    /// The pose a message carries, refused when a number is not finite or the quaternion is
+    /// shorter than 0.5 (§5.1; others are normalised).
+    pub fn to_isometry(&self) -> Result<nalgebra::Isometry3<f64>, String> {
+        let (p, q) = (self.position, self.orientation);
+        let v = [p.x, p.y, p.z, q.x, q.y, q.z, q.w];
+        if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+            return Err(format!("pose component {x} is not finite"));
+        }
+        let len = v[3..].iter().map(|x| x * x).sum::<f64>().sqrt();
+        if len < 0.5 {
+            return Err(format!("quaternion length {len:.3} is below 0.5"));
+        }
+        let rotation = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z));
+        Ok(nalgebra::Isometry3::from_parts(nalgebra::Translation3::new(p.x, p.y, p.z), rotation))
+    }
+}
+
 /// geometry_msgs/PoseStamped.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PoseStamped {

@@ -15,8 +15,6 @@ mod sim;
 mod state;
 mod wait;
 
-#[cfg(feature = "ros2")]
-pub use serve::{pose_msg, pose_of};
 pub use session::{prelude, Event, MachineSetup, RobotSession, SessionError};
 pub use setup::{install_all, packs, robot_builtins, scene_for, session_for_robot};
 pub use state::{MachineStatus, RemoteStatus, RobotMachine, RobotRef, Shared};

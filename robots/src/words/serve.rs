@@ -4,11 +4,8 @@
 //! `sendProgram` / `waitUntilMachineIdle` reach machines of other processes.
 
 use super::state::RobotRef;
-use crate::kinematics::{isometry_from_pose, pose_from_isometry};
-use crate::ros2::{
-    EStopTopic, MachineState, MachineTopics, NetworkChoice, Point, Pose as PoseMsg, Quaternion, RemoteMachines,
-    RosNode, Time,
-};
+use crate::kinematics::pose_from_isometry;
+use crate::ros2::{EStopTopic, MachineState, MachineTopics, Pose as PoseMsg, RemoteMachines, RosNode, Time};
 use back_lang::{PostOffice, Value, Vm};
 use std::io::Write;
 use std::sync::{Arc, Mutex};
@@ -65,14 +62,7 @@ pub struct Serve {
 impl Serve {
     /// Topics for every machine (their outputs are tapped from here on), the e-stop topic and
     /// `sendProgram`'s route to other processes.
-    pub fn start(
-        machines: &mut [Vm],
-        robots: &[RobotRef],
-        post: &PostOffice,
-        domain: u16,
-        network: &NetworkChoice,
-    ) -> Result<Serve, String> {
-        let node = RosNode::new(domain, network)?;
+    pub fn start(machines: &mut [Vm], robots: &[RobotRef], post: &PostOffice, node: RosNode) -> Result<Serve, String> {
         let mut served = vec![];
         for (vm, robot) in machines.iter_mut().zip(robots) {
             let end_effector = robot.borrow().handles.end_effector.is_some();
@@ -146,7 +136,7 @@ impl Serve {
             s.topics.state(state);
             if let Some(ee) = &robot.borrow().handles.end_effector {
                 if let Ok(p) = ee.true_pose() {
-                    s.topics.pose(pose_msg(&p.value));
+                    s.topics.pose(PoseMsg::from_isometry(&p.value));
                 }
             }
         }
@@ -220,32 +210,9 @@ fn pose_text(p: &crate::capability::Pose) -> String {
     v.iter().map(|x| format!("{x:.4}")).collect::<Vec<_>>().join(" ")
 }
 
-/// A pose as its message.
-pub fn pose_msg(p: &crate::capability::Pose) -> PoseMsg {
-    let v = pose_from_isometry(p);
-    PoseMsg {
-        position: Point { x: v[0], y: v[1], z: v[2] },
-        orientation: Quaternion { x: v[3], y: v[4], z: v[5], w: v[6] },
-    }
-}
-
-/// A message's pose, refused when not finite or its quaternion is shorter than 0.5 (§5.1).
-pub fn pose_of(m: &PoseMsg) -> Result<crate::capability::Pose, String> {
-    let v =
-        [m.position.x, m.position.y, m.position.z, m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w];
-    if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-        return Err(format!("pose component {x} is not finite"));
-    }
-    let len = v[3..].iter().map(|x| x * x).sum::<f64>().sqrt();
-    if len < 0.5 {
-        return Err(format!("quaternion length {len:.3} is below 0.5"));
-    }
-    isometry_from_pose(&v).ok_or_else(|| "not a pose".to_string())
-}
-
 /// `move_to`: target := the pose, through the limiters.
 fn move_to(robot: &RobotRef, m: &PoseMsg) -> Result<(), String> {
-    let pose = pose_of(m)?;
+    let pose = m.to_isometry()?;
     let r = robot.borrow();
     let ee = r.handles.end_effector.as_ref().ok_or_else(|| format!("config `{}` has no end effector", r.name()))?;
     ee.set_target(pose).map_err(|e| e.to_string())

@@ -64,6 +64,43 @@ pub struct RobotSession {
     /// The machine topics on the ROS 2 graph, once `serve` ran.
     #[cfg(feature = "ros2")]
     serve: Option<super::serve::Serve>,
+    /// This process's ROS 2 node, when a ros2 config or `serve` made one.
+    #[cfg(feature = "ros2")]
+    ros_node: Option<crate::ros2::RosNode>,
+    /// The ROS 2 backends of ros2 configs, by machine index, pumped every round.
+    #[cfg(feature = "ros2")]
+    links: Vec<(usize, crate::ros2::Ros2Link)>,
+}
+
+/// The ROS 2 side of a session's start: one node for the process and a link per ros2 config.
+#[cfg(feature = "ros2")]
+struct Ros2Backends {
+    node: Option<crate::ros2::RosNode>,
+    links: Vec<(usize, crate::ros2::Ros2Link)>,
+    handles: std::vec::IntoIter<crate::capability::RobotHandles>,
+}
+
+#[cfg(feature = "ros2")]
+impl Ros2Backends {
+    fn start(configs: &[RobotConfig], estop: &Arc<EStop>) -> Result<Ros2Backends, SessionError> {
+        let mut out = Ros2Backends { node: None, links: vec![], handles: vec![].into_iter() };
+        let Some(first) = configs.iter().find(|c| c.backend == Backend::Ros2) else { return Ok(out) };
+        let r = first.config.ros2.clone().unwrap_or_default();
+        let domain = r.domain_id.unwrap_or(0) as u16;
+        let network = crate::ros2::NetworkChoice::from_config(r.network.as_ref());
+        let node = crate::ros2::RosNode::new(domain, &network)
+            .map_err(|m| SessionError::Backend(format!("{}: {m}", first.file)))?;
+        let mut handles = vec![];
+        for (i, c) in configs.iter().enumerate().filter(|(_, c)| c.backend == Backend::Ros2) {
+            let (link, h) = crate::ros2::build_backend(&node, c, estop)
+                .map_err(|m| SessionError::Backend(format!("{}: {m}", c.file)))?;
+            out.links.push((i, link));
+            handles.push(h);
+        }
+        out.node = Some(node);
+        out.handles = handles.into_iter();
+        Ok(out)
+    }
 }
 
 /// The prelude of a robot kind (robots.md §1), run on each of its machines at start.
@@ -82,17 +119,31 @@ impl RobotSession {
         scene: Scene,
         setup: MachineSetup,
     ) -> Result<RobotSession, SessionError> {
-        if let Some(c) = configs.iter().find(|c| c.backend != Backend::Sim) {
-            return Err(SessionError::Backend(format!(
-                "{}: the ros2 backend is not part of this build (it arrives with the ROS 2 issue)",
-                c.file
-            )));
-        }
         let clock = SimClock::new();
         let estop = EStop::new();
         let post = PostOffice::new();
         let shared = Shared::new(estop.clone(), post.clone());
-        let (world, handles) = crate::sim::build(configs, scene, clock.clone(), estop);
+        // The simulator takes the sim configs; ros2 configs get the ROS 2 backend (§8.4). The
+        // world steps the machine clock either way.
+        let sim_configs: Vec<RobotConfig> = configs.iter().filter(|c| c.backend == Backend::Sim).cloned().collect();
+        let (world, sim_handles) = crate::sim::build(&sim_configs, scene, clock.clone(), estop.clone());
+        let mut sim_handles = sim_handles.into_iter();
+        #[cfg(feature = "ros2")]
+        let mut ros = Ros2Backends::start(configs, &estop)?;
+        let mut all_handles = vec![];
+        for c in configs {
+            let h = match c.backend {
+                Backend::Sim => sim_handles.next(),
+                #[cfg(feature = "ros2")]
+                Backend::Ros2 => ros.handles.next(),
+                #[cfg(not(feature = "ros2"))]
+                Backend::Ros2 => None,
+            };
+            all_handles.push(h.ok_or_else(|| {
+                SessionError::Backend(format!("{}: the {} backend is not part of this build", c.file, c.backend.name()))
+            })?);
+        }
+        let handles = all_handles;
         let mut machines = vec![];
         let mut robots = vec![];
         for (cfg, h) in configs.iter().zip(handles) {
@@ -120,6 +171,10 @@ impl RobotSession {
             step_hooks: vec![],
             #[cfg(feature = "ros2")]
             serve: None,
+            #[cfg(feature = "ros2")]
+            ros_node: ros.node,
+            #[cfg(feature = "ros2")]
+            links: ros.links,
         };
         // Preludes, then each config's `start` program; nothing else moves at start-up.
         for (i, cfg) in configs.iter().enumerate() {
@@ -162,6 +217,12 @@ impl RobotSession {
         if self.interrupt.swap(false, Ordering::SeqCst) {
             self.estop();
             events.push(Event::EStop);
+        }
+        #[cfg(feature = "ros2")]
+        for (i, link) in &self.links {
+            for line in link.pump(self.clock.seconds()) {
+                self.machines[*i].print_line(&line);
+            }
         }
         #[cfg(feature = "ros2")]
         if let Some(serve) = &mut self.serve {
@@ -226,12 +287,42 @@ impl RobotSession {
         if self.serve.is_some() {
             return Ok(());
         }
-        let serve = super::serve::Serve::start(&mut self.machines, &self.robots, &self.shared.post, domain, network)?;
+        let node = match &self.ros_node {
+            Some(n) if n.domain() == domain => n.clone(),
+            Some(n) => return Err(format!("the ros2 configs use domain {}, not {domain}", n.domain())),
+            None => crate::ros2::RosNode::new(domain, network)?,
+        };
+        self.ros_node = Some(node.clone());
+        let serve = super::serve::Serve::start(&mut self.machines, &self.robots, &self.shared.post, node)?;
         if let Ok(mut r) = self.shared.remote.lock() {
             *r = Some(Arc::new(super::serve::RemoteIdle(serve.remote())));
         }
         self.serve = Some(serve);
         Ok(())
+    }
+
+    /// Waits up to `limit` (wall time) until every ros2 config has heard its robot's state
+    /// once, pumping the links; returns a notice per config that has not.
+    pub fn wait_for_robots(&mut self, limit: std::time::Duration) -> Vec<String> {
+        #[cfg(feature = "ros2")]
+        {
+            let end = std::time::Instant::now() + limit;
+            loop {
+                let silent: Vec<String> = self.links.iter().filter_map(|(_, l)| l.silent()).collect();
+                if silent.is_empty() || std::time::Instant::now() >= end {
+                    return silent;
+                }
+                for (_, link) in &self.links {
+                    let _ = link.pump(self.clock.seconds());
+                }
+                std::thread::sleep(std::time::Duration::from_millis(5));
+            }
+        }
+        #[cfg(not(feature = "ros2"))]
+        {
+            let _ = limit;
+            vec![]
+        }
     }
 
     /// Whether the machines are on the ROS 2 graph.

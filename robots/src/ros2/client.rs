@@ -1,0 +1,1000 @@
+//! The ROS 2 backend of a config (robots.md §8.4, §4.3, §5.3): the capabilities of a robot that
+//! lives in another process (a real robot, or `back sim`). A `Ros2Part` answers the capability
+//! traits from what the topics last said; its `Ros2Link` is pumped once per tick: it reads the
+//! state topics, updates the movement tracker, watches the heartbeat for stale state, streams
+//! the setpoint toward the target and publishes the commands the words queued.
+//!
+//! Built: end effector (Baxter arm, pidrone, ardrone), Baxter's joints, gripper, range, head
+//! and camera, and drone flight. The PR2 parts and the Aibo have no ROS 2 backend yet: such a
+//! config fails at start with the config's name.
+
+use super::msgs::{
+    Bool, Empty, Float64, Header, Image, JointState as JointMsg, Pose as PoseMsg, PoseStamped, Range as RangeMsg,
+    StringMsg, Time,
+};
+use super::participant::{RosNode, RosResult};
+use crate::capability::{
+    step_setpoint, Arm, Camera, CameraModel, ControlMode, Dof, EndEffector, Flight, FlightState, Frame, Gripper,
+    GripperState, Head, HeadState, JointState, MovementState, MovementThresholds, MovementTracker, Pose, RangeReading,
+    RangeSensor, RobotError, SpeedLimits, Stamped,
+};
+use crate::config::{Kind, RobotConfig};
+use crate::kinematics::{isometry_from_pose, solve_from_seeds, Chain, IkParams};
+use ros2_client::{Publisher, Subscription};
+use std::collections::VecDeque;
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::time::Instant;
+
+/// A command a word queued; the next pump publishes it.
+#[derive(Clone, Debug, PartialEq)]
+enum Command {
+    Gripper(f64),
+    GripperForce(f64),
+    SpeedRatio(f64),
+    Head {
+        pan: f64,
+        speed: f64,
+    },
+    Nod,
+    /// pidrone `set_mode`.
+    Mode(&'static str),
+    /// An Empty on the topic of this `[ros2.topics]` key (ardrone takeoff/land/reset, pidrone
+    /// transforms).
+    Pulse(&'static str),
+}
+
+/// Everything the capabilities read and the pump writes.
+struct LinkState {
+    config: String,
+    heartbeat_topic: String,
+    state_timeout: f64,
+    command_period: f64,
+    /// When the last heartbeat arrived (wall clock), and whether the link is stale now.
+    last_beat: Option<Instant>,
+    stale: bool,
+    started: Instant,
+    // End effector.
+    dof: Dof,
+    target: Pose,
+    setpoint: Option<Pose>,
+    truth: Option<Stamped<Pose>>,
+    tracker: MovementTracker,
+    speed: SpeedLimits,
+    zero_g: bool,
+    commands: bool,
+    /// When the setpoint was last published (machine time).
+    last_command: f64,
+    last_pump: Option<f64>,
+    // Arm.
+    chain: Option<Chain>,
+    neutral: Vec<f64>,
+    joints: Option<Stamped<JointState>>,
+    joint_target: Vec<f64>,
+    mode: ControlMode,
+    // Gripper: position %, velocity %/s, when; the last command.
+    gripper: Option<(Instant, f64, f64, f64)>,
+    gripper_last_command: Option<f64>,
+    // Range.
+    range: Option<(Instant, f64, RangeReading)>,
+    out_of_range_value: f64,
+    // Head (Baxter: pan only).
+    head_pan: Option<f64>,
+    head_target: f64,
+    nod_until: Option<Instant>,
+    // Flight: the last state heard, and the state a command left behind (an echo of that
+    // state from before the robot obeyed is ignored for a moment, so `armMotors takeoff`
+    // works in one line).
+    flight: Option<(Instant, FlightState)>,
+    flight_left: Option<(FlightState, Instant)>,
+    transform_on: bool,
+    // Camera.
+    camera: Option<CameraState>,
+    outbox: Vec<Command>,
+    /// Lines for the machine's console (stale state, rejected messages).
+    notices: Vec<String>,
+}
+
+struct CameraState {
+    name: String,
+    model: CameraModel,
+    hand_offset: Pose,
+    subscribed: bool,
+    pending: VecDeque<Arc<Frame>>,
+    latest: Option<Arc<Frame>>,
+}
+
+/// How long a flight state from before a command counts as an echo.
+const FLIGHT_ECHO: std::time::Duration = std::time::Duration::from_millis(500);
+
+/// Frames kept for a subscriber that has not taken them (about 10 s at 30 Hz).
+const FRAME_QUEUE: usize = 300;
+
+impl LinkState {
+    fn fresh(&self, topic: &str, at: Option<Instant>) -> Result<(), RobotError> {
+        let age = at.map_or(self.started.elapsed().as_secs_f64(), |t| t.elapsed().as_secs_f64());
+        if self.stale || at.is_none() || age > self.state_timeout {
+            return Err(RobotError::StaleState {
+                config: self.config.clone(),
+                topic: topic.to_string(),
+                age,
+                limit: self.state_timeout,
+            });
+        }
+        Ok(())
+    }
+
+    fn heartbeat_fresh(&self) -> Result<(), RobotError> {
+        self.fresh(&self.heartbeat_topic.clone(), self.last_beat)
+    }
+
+    fn truth(&self) -> Result<Stamped<Pose>, RobotError> {
+        self.heartbeat_fresh()?;
+        self.truth.clone().ok_or_else(|| self.no_state())
+    }
+
+    fn no_state(&self) -> RobotError {
+        RobotError::StaleState {
+            config: self.config.clone(),
+            topic: self.heartbeat_topic.clone(),
+            age: self.started.elapsed().as_secs_f64(),
+            limit: self.state_timeout,
+        }
+    }
+
+    /// Target := true pose, setpoint with it (§5.2 hold, §5.3 stop).
+    fn hold(&mut self) {
+        if let Some(t) = &self.truth {
+            self.target = t.value;
+            self.setpoint = Some(t.value);
+        }
+        if let Some(j) = &self.joints {
+            self.joint_target = j.value.positions.clone();
+        }
+    }
+}
+
+/// The capabilities of one ros2 config.
+#[derive(Clone)]
+pub struct Ros2Part {
+    state: Arc<Mutex<LinkState>>,
+    kind: Kind,
+}
+
+/// The topics of one ros2 config, pumped once per tick.
+pub struct Ros2Link {
+    state: Arc<Mutex<LinkState>>,
+    kind: Kind,
+    // State topics.
+    pose: Subscription<PoseStamped>,
+    joint_states: Option<Subscription<JointMsg>>,
+    gripper_state: Option<Subscription<JointMsg>>,
+    range: Option<Subscription<RangeMsg>>,
+    flight_state: Option<Subscription<StringMsg>>,
+    camera: Option<Subscription<Image>>,
+    // Command topics.
+    target_pose: Option<Publisher<PoseStamped>>,
+    target_plain: Option<Publisher<PoseMsg>>,
+    joint_command: Option<Publisher<JointMsg>>,
+    speed_ratio: Option<Publisher<Float64>>,
+    gripper_command: Option<Publisher<Float64>>,
+    gripper_force: Option<Publisher<Float64>>,
+    head_command: Option<Publisher<JointMsg>>,
+    head_nod: Option<Publisher<Bool>>,
+    mode: Option<Publisher<StringMsg>>,
+    pulses: Vec<(&'static str, Publisher<Empty>)>,
+}
+
+fn lock(s: &Mutex<LinkState>) -> Result<MutexGuard<'_, LinkState>, RobotError> {
+    s.lock().map_err(|_| RobotError::Connection("the ROS 2 link is poisoned".into()))
+}
+
+/// The capabilities a ros2 config of this kind gets.
+pub fn supported(kind: Kind) -> bool {
+    matches!(kind, Kind::Baxter | Kind::Pidrone | Kind::Ardrone)
+}
+
+impl Ros2Link {
+    /// The link of `cfg` on `node`: every topic of its kind in §8.4, by the config's names.
+    pub fn new(node: &RosNode, cfg: &RobotConfig) -> RosResult<(Ros2Link, Ros2Part)> {
+        if !supported(cfg.kind) {
+            return Err(format!(
+                "config `{}`: the ROS 2 backend of kind {} is not built yet (baxter, pidrone and ardrone are)",
+                cfg.name(),
+                cfg.kind.name()
+            ));
+        }
+        let c = &cfg.config;
+        let ros2 = c.ros2.clone().unwrap_or_default();
+        let topics = ros2.topics.clone().unwrap_or_default();
+        let topic = |key: &str| {
+            topics.get(key).cloned().ok_or_else(|| format!("config `{}` has no [ros2.topics] {key}", cfg.name()))
+        };
+        let has = |cap| cfg.has(cap);
+        use crate::capability::Capability as C;
+        let heartbeat_key = if cfg.kind == Kind::Baxter { "endpoint_pose" } else { "pose" };
+        let heartbeat_topic = topic(heartbeat_key)?;
+        let sub_if = |on: bool, key: &str| -> RosResult<Option<String>> {
+            if on {
+                topic(key).map(Some)
+            } else {
+                Ok(None)
+            }
+        };
+        let baxter = cfg.kind == Kind::Baxter;
+        let drone = matches!(cfg.kind, Kind::Pidrone | Kind::Ardrone);
+        let home = crate::sim::home(c);
+        let ee = c.end_effector.clone().unwrap_or_default();
+        let (lin, ang) = if baxter { (0.5, 1.5) } else { (1.0, 2.0) };
+        let speed = SpeedLimits {
+            max_speed: ee.max_speed.unwrap_or(lin),
+            max_angular_speed: ee.max_angular_speed.unwrap_or(ang),
+            ratio: ee.speed_ratio.unwrap_or(0.5),
+        };
+        let thresholds: MovementThresholds = crate::sim::thresholds(c);
+        let (chain, neutral) = if baxter && has(C::Arm) {
+            let side = cfg.side.unwrap_or(crate::Side::Left);
+            let hand_to_ee = ee.hand_to_ee.unwrap_or(crate::baxter::DEFAULT_HAND_TO_EE);
+            let mut chain = crate::baxter::ee_chain(side, hand_to_ee);
+            if let Some(j) = &c.joints {
+                for joint in &mut chain.joints {
+                    if let Some([lo, hi]) = j.get(&joint.name) {
+                        joint.limits = (*lo, *hi);
+                    }
+                }
+            }
+            (Some(chain), crate::baxter::NEUTRAL.to_vec())
+        } else {
+            (None, vec![])
+        };
+        let camera = if has(C::Camera) {
+            c.camera.clone().map(|k| CameraState {
+                name: format!("{}_camera", cfg.name()),
+                model: CameraModel {
+                    width: k.width.unwrap_or(640),
+                    height: k.height.unwrap_or(400),
+                    mu: k.mu.unwrap_or([0.0024, 0.00245]),
+                    kappa: k.kappa.unwrap_or([0.0, 0.0]),
+                    center: k.center.unwrap_or([320.0, 200.0]),
+                    crop: k.crop.unwrap_or([0.0, 0.0]),
+                    r: k.r.unwrap_or([[1.0, 0.0], [0.0, 1.0]]),
+                },
+                hand_offset: k.hand_offset.and_then(|p| isometry_from_pose(&p)).unwrap_or_else(Pose::identity),
+                subscribed: false,
+                pending: VecDeque::new(),
+                latest: None,
+            })
+        } else {
+            None
+        };
+        let state = LinkState {
+            config: cfg.name().to_string(),
+            heartbeat_topic: heartbeat_topic.clone(),
+            state_timeout: ros2.state_timeout_s.unwrap_or(0.5),
+            command_period: 1.0 / ros2.command_rate_hz.unwrap_or(100.0),
+            last_beat: None,
+            stale: false,
+            started: Instant::now(),
+            dof: if drone { Dof::Flying } else { Dof::Full },
+            target: home,
+            setpoint: None,
+            truth: None,
+            tracker: MovementTracker::new(home, 0.0, thresholds),
+            speed,
+            zero_g: c.zero_g_at_start.unwrap_or(false),
+            commands: true,
+            last_command: f64::NEG_INFINITY,
+            last_pump: None,
+            chain,
+            neutral,
+            joints: None,
+            joint_target: vec![],
+            mode: ControlMode::Pose,
+            gripper: None,
+            gripper_last_command: None,
+            range: None,
+            out_of_range_value: c.range.as_ref().and_then(|r| r.out_of_range_value).unwrap_or(65.535),
+            head_pan: None,
+            head_target: 0.0,
+            nod_until: None,
+            flight: None,
+            flight_left: None,
+            // The sim and the PiDrone start in position hold.
+            transform_on: true,
+            camera,
+            outbox: vec![],
+            notices: vec![],
+        };
+        let pub_if = |on: bool, key: &str| -> RosResult<Option<String>> { sub_if(on, key) };
+        let state = Arc::new(Mutex::new(state));
+        let link = Ros2Link {
+            state: state.clone(),
+            kind: cfg.kind,
+            pose: node.subscription(&heartbeat_topic, false)?,
+            joint_states: opt(sub_if(baxter, "joint_states")?, |t| node.subscription(&t, false))?,
+            gripper_state: opt(sub_if(baxter && has(C::Gripper), "gripper_state")?, |t| node.subscription(&t, false))?,
+            range: opt(sub_if(has(C::Range), "range")?, |t| node.subscription(&t, false))?,
+            flight_state: opt(sub_if(drone, "state")?, |t| node.subscription(&t, false))?,
+            camera: opt(sub_if(has(C::Camera), "camera")?, |t| node.subscription(&t, false))?,
+            target_pose: opt(pub_if(cfg.kind != Kind::Ardrone, "target_pose")?, |t| node.publisher(&t, 1))?,
+            target_plain: opt(pub_if(cfg.kind == Kind::Ardrone, "target_pose")?, |t| node.publisher(&t, 1))?,
+            joint_command: opt(pub_if(baxter && has(C::Arm), "joint_command")?, |t| node.publisher(&t, 1))?,
+            speed_ratio: opt(pub_if(baxter, "speed_ratio")?, |t| node.publisher(&t, 1))?,
+            gripper_command: opt(pub_if(baxter && has(C::Gripper), "gripper_command")?, |t| node.publisher(&t, 1))?,
+            gripper_force: opt(pub_if(baxter && has(C::Gripper), "gripper_force")?, |t| node.publisher(&t, 1))?,
+            head_command: opt(pub_if(baxter && has(C::Head), "head_command")?, |t| node.publisher(&t, 1))?,
+            head_nod: opt(pub_if(baxter && has(C::Head), "head_nod")?, |t| node.publisher(&t, 1))?,
+            mode: opt(pub_if(cfg.kind == Kind::Pidrone, "mode")?, |t| node.publisher(&t, 1))?,
+            pulses: {
+                let keys: &[&'static str] = match cfg.kind {
+                    Kind::Pidrone => &["reset_transform", "toggle_transform"],
+                    Kind::Ardrone => &["takeoff", "land", "reset"],
+                    _ => &[],
+                };
+                let mut v = vec![];
+                for &k in keys {
+                    v.push((k, node.publisher(&topic(k)?, 1)?));
+                }
+                v
+            },
+        };
+        Ok((link, Ros2Part { state, kind: cfg.kind }))
+    }
+
+    /// One tick at machine time `now`: read the topics, watch the heartbeat, stream the
+    /// setpoint, publish what the words queued. Returns lines for the machine's console.
+    pub fn pump(&self, now: f64) -> Vec<String> {
+        let Ok(mut s) = self.state.lock() else { return vec![] };
+        let s = &mut *s;
+        let mut rejected = vec![];
+        // The heartbeat: the true pose.
+        let (poses, bad) = super::drain(&self.pose, &s.heartbeat_topic);
+        rejected.extend(bad);
+        for p in poses {
+            match p.pose.to_isometry() {
+                Ok(pose) => {
+                    let first = s.truth.is_none();
+                    s.truth = Some(Stamped { stamp: now, value: pose });
+                    s.last_beat = Some(Instant::now());
+                    if first {
+                        // Until the robot has spoken, the target is where it is.
+                        s.target = pose;
+                        s.setpoint = Some(pose);
+                        s.tracker = MovementTracker::new(pose, now, s.tracker.thresholds);
+                    }
+                    if s.zero_g {
+                        s.target = pose;
+                        s.setpoint = Some(pose);
+                    }
+                    let target = s.target;
+                    s.tracker.update(&pose, &target, now);
+                }
+                Err(e) => rejected.push(format!("rejected a pose on {}: {e}", s.heartbeat_topic)),
+            }
+        }
+        if let Some(sub) = &self.joint_states {
+            let (msgs, bad) = super::drain(sub, "joint_states");
+            rejected.extend(bad);
+            for m in msgs {
+                if let Some(chain) = &s.chain {
+                    let names = chain.joint_names();
+                    let positions: Vec<f64> = names
+                        .iter()
+                        .filter_map(|n| m.name.iter().position(|x| x == n).and_then(|i| m.position.get(i).copied()))
+                        .collect();
+                    if positions.len() == names.len() {
+                        if s.joint_target.is_empty() {
+                            s.joint_target = positions.clone();
+                        }
+                        let names = names.iter().map(|n| n.to_string()).collect();
+                        s.joints = Some(Stamped { stamp: now, value: JointState { names, positions } });
+                    }
+                }
+                if let Some(i) = m.name.iter().position(|n| n == "head_pan") {
+                    s.head_pan = m.position.get(i).copied();
+                }
+            }
+        }
+        if let Some(sub) = &self.gripper_state {
+            let (msgs, bad) = super::drain(sub, "gripper_state");
+            rejected.extend(bad);
+            if let Some(m) = msgs.last() {
+                let p = m.position.first().copied().unwrap_or(0.0);
+                let v = m.velocity.first().copied().unwrap_or(0.0);
+                s.gripper = Some((Instant::now(), now, p, v));
+            }
+        }
+        if let Some(sub) = &self.range {
+            let (msgs, bad) = super::drain(sub, "range");
+            rejected.extend(bad);
+            if let Some(m) = msgs.last() {
+                let reading = RangeReading { range: m.in_range().then_some(m.range as f64) };
+                s.range = Some((Instant::now(), now, reading));
+            }
+        }
+        if let Some(sub) = &self.flight_state {
+            let (msgs, bad) = super::drain(sub, "state");
+            rejected.extend(bad);
+            if let Some(m) = msgs.last() {
+                match parse_flight_state(&m.data) {
+                    Some(f) => {
+                        let echo = s.flight_left.is_some_and(|(left, at)| f == left && at.elapsed() < FLIGHT_ECHO);
+                        if !echo {
+                            s.flight_left = None;
+                            s.flight = Some((Instant::now(), f));
+                        } else if let Some((_, f)) = s.flight {
+                            // Still fresh: the robot is talking.
+                            s.flight = Some((Instant::now(), f));
+                        }
+                    }
+                    None => rejected.push(format!("unknown flight state `{}`", m.data)),
+                }
+            }
+        }
+        if let Some(sub) = &self.camera {
+            let (msgs, bad) = super::drain(sub, "camera");
+            rejected.extend(bad);
+            let ee = s.truth.as_ref().map(|t| t.value);
+            if let (Some(cam), Some(ee)) = (s.camera.as_mut(), ee) {
+                for m in msgs {
+                    match frame_of(&m, cam, ee, now) {
+                        Ok(f) => {
+                            let f = Arc::new(f);
+                            if cam.subscribed {
+                                cam.pending.push_back(f.clone());
+                                while cam.pending.len() > FRAME_QUEUE {
+                                    cam.pending.pop_front();
+                                }
+                            }
+                            cam.latest = Some(f);
+                        }
+                        Err(e) => rejected.push(e),
+                    }
+                }
+            }
+        }
+        let mut notices: Vec<String> = std::mem::take(&mut s.notices);
+        notices.extend(rejected.into_iter().map(|r| format!("`{}`: {r}", s.config)));
+        // §5.3: no heartbeat for state_timeout_s commands a stop, once, and says so.
+        let age = s.last_beat.map(|t| t.elapsed().as_secs_f64());
+        if let Some(age) = age {
+            if age > s.state_timeout && !s.stale {
+                s.stale = true;
+                s.hold();
+                notices.push(format!(
+                    "`{}`: no state on {} for {} s; robot commanded to stop",
+                    s.config, s.heartbeat_topic, s.state_timeout
+                ));
+                self.publish_setpoint(s, now);
+            } else if age <= s.state_timeout && s.stale {
+                s.stale = false;
+                s.hold();
+                notices.push(format!("`{}`: state on {} again", s.config, s.heartbeat_topic));
+            }
+        }
+        // A drone that is not flying (on the ground, taking off, landing) is flown by its own
+        // controller: the target follows it, and no setpoint goes out.
+        let grounded = s.dof == Dof::Flying && s.flight.is_some_and(|(_, f)| f != FlightState::Flying);
+        if grounded {
+            s.hold();
+        }
+        // The setpoint moves toward the target (§4.3) and goes out at the command rate while
+        // it moves, at 10 Hz otherwise.
+        let dt = s.last_pump.map_or(crate::sim::DT, |t| (now - t).clamp(0.0, 0.1));
+        s.last_pump = Some(now);
+        if let Some(sp) = s.setpoint {
+            if !s.stale && s.commands && !s.zero_g && !grounded {
+                let next = step_setpoint(&sp, &s.target, &s.speed, dt);
+                let moving = next != sp;
+                s.setpoint = Some(next);
+                let period = if moving { s.command_period } else { 0.1 };
+                if now - s.last_command >= period - 1e-9 {
+                    self.publish_setpoint(s, now);
+                }
+            }
+        }
+        for c in std::mem::take(&mut s.outbox) {
+            if s.commands || matches!(c, Command::Mode(_) | Command::Pulse(_)) {
+                self.publish(c);
+            }
+        }
+        let _ = self.kind;
+        notices
+    }
+
+    /// A notice when the robot has not sent its state yet, else `None`.
+    pub fn silent(&self) -> Option<String> {
+        let s = self.state.lock().ok()?;
+        s.truth.is_none().then(|| format!("`{}`: no state on {} yet", s.config, s.heartbeat_topic))
+    }
+
+    fn publish_setpoint(&self, s: &mut LinkState, now: f64) {
+        s.last_command = now;
+        if !s.commands {
+            return;
+        }
+        let Some(sp) = s.setpoint else { return };
+        let pose = PoseMsg::from_isometry(&sp);
+        let header = Header { stamp: Time::from_seconds(now), frame_id: frame_of_config(self.kind).into() };
+        if let Some(p) = &self.target_pose {
+            let _ = p.publish(PoseStamped { header: header.clone(), pose });
+        }
+        if let Some(p) = &self.target_plain {
+            let _ = p.publish(pose);
+        }
+        if s.mode == ControlMode::Joints {
+            if let (Some(p), Some(chain)) = (&self.joint_command, &s.chain) {
+                let _ = p.publish(JointMsg {
+                    header,
+                    name: chain.joint_names().iter().map(|n| n.to_string()).collect(),
+                    position: s.joint_target.clone(),
+                    velocity: vec![],
+                    effort: vec![],
+                });
+            }
+        }
+    }
+
+    fn publish(&self, c: Command) {
+        let f = |p: &Option<Publisher<Float64>>, v: f64| {
+            if let Some(p) = p {
+                let _ = p.publish(Float64 { data: v });
+            }
+        };
+        match c {
+            Command::Gripper(v) => f(&self.gripper_command, v),
+            Command::GripperForce(v) => f(&self.gripper_force, v),
+            Command::SpeedRatio(v) => f(&self.speed_ratio, v),
+            Command::Head { pan, speed } => {
+                if let Some(p) = &self.head_command {
+                    let _ = p.publish(JointMsg {
+                        header: Header::default(),
+                        name: vec!["head_pan".into()],
+                        position: vec![pan],
+                        velocity: vec![speed],
+                        effort: vec![],
+                    });
+                }
+            }
+            Command::Nod => {
+                if let Some(p) = &self.head_nod {
+                    let _ = p.publish(Bool { data: true });
+                }
+            }
+            Command::Mode(m) => {
+                if let Some(p) = &self.mode {
+                    let _ = p.publish(StringMsg { data: m.into() });
+                }
+            }
+            Command::Pulse(key) => {
+                if let Some((_, p)) = self.pulses.iter().find(|(k, _)| *k == key) {
+                    let _ = p.publish(Empty::default());
+                }
+            }
+        }
+    }
+}
+
+fn opt<T>(topic: Option<String>, make: impl FnOnce(String) -> RosResult<T>) -> RosResult<Option<T>> {
+    topic.map(make).transpose()
+}
+
+/// The frame a config's poses are in (§3.1).
+fn frame_of_config(kind: Kind) -> &'static str {
+    match kind {
+        Kind::Baxter => "base",
+        Kind::Pr2 => "base_link",
+        _ => "odom",
+    }
+}
+
+/// A flight state as the `state` topic spells it.
+pub fn parse_flight_state(s: &str) -> Option<FlightState> {
+    use FlightState::*;
+    [Disarmed, Armed, TakingOff, Flying, Landing, Emergency].into_iter().find(|f| f.name() == s.trim())
+}
+
+/// An image message as a pose-annotated frame: the camera pose is the true EE pose when it
+/// arrived composed with the hand offset.
+fn frame_of(m: &Image, cam: &CameraState, ee: Pose, now: f64) -> Result<Frame, String> {
+    if m.encoding != "bgr8" {
+        return Err(format!("image encoding `{}` is not bgr8", m.encoding));
+    }
+    let need = m.height as usize * m.step as usize;
+    if m.step < 3 * m.width || m.data.len() < need {
+        return Err(format!("a {}x{} image with step {} has {} bytes", m.width, m.height, m.step, m.data.len()));
+    }
+    let mut bgr = Vec::with_capacity(3 * (m.width * m.height) as usize);
+    for row in 0..m.height as usize {
+        let start = row * m.step as usize;
+        bgr.extend_from_slice(&m.data[start..start + 3 * m.width as usize]);
+    }
+    Ok(Frame {
+        stamp: now,
+        camera: cam.name.clone(),
+        width: m.width,
+        height: m.height,
+        bgr,
+        camera_pose: ee * cam.hand_offset,
+        ee_pose: ee,
+        model: cam.model.clone(),
+    })
+}
+
+impl Ros2Part {
+    fn with<R>(&self, f: impl FnOnce(&mut LinkState) -> Result<R, RobotError>) -> Result<R, RobotError> {
+        let mut s = lock(&self.state)?;
+        f(&mut s)
+    }
+
+    fn no(&self, what: &str) -> RobotError {
+        RobotError::Connection(format!("the ROS 2 backend has no {what} for this config"))
+    }
+}
+
+impl EndEffector for Ros2Part {
+    fn dof(&self) -> Dof {
+        self.with(|s| Ok(s.dof)).unwrap_or(Dof::Full)
+    }
+    fn target(&self) -> Result<Pose, RobotError> {
+        self.with(|s| Ok(s.target))
+    }
+    fn set_target(&self, pose: Pose) -> Result<(), RobotError> {
+        self.with(|s| {
+            let truth = s.truth()?;
+            if s.mode == ControlMode::Joints {
+                if let Some(chain) = &s.chain {
+                    let seed = s.joints.as_ref().map(|j| j.value.positions.clone());
+                    if let Ok(Some(sol)) =
+                        solve_from_seeds(chain, &pose, seed.as_deref(), &s.neutral, &IkParams::default())
+                    {
+                        s.joint_target = sol.joints;
+                    }
+                }
+            }
+            s.target = pose;
+            s.tracker.set_moving(&truth.value, truth.stamp);
+            Ok(())
+        })
+    }
+    fn true_pose(&self) -> Result<Stamped<Pose>, RobotError> {
+        self.with(|s| s.truth())
+    }
+    fn movement_state(&self) -> Result<MovementState, RobotError> {
+        self.with(|s| {
+            s.heartbeat_fresh()?;
+            Ok(s.tracker.state())
+        })
+    }
+    fn set_moving(&self) -> Result<(), RobotError> {
+        self.with(|s| {
+            let t = s.truth()?;
+            s.tracker.set_moving(&t.value, t.stamp);
+            Ok(())
+        })
+    }
+    fn arm_tug(&self) -> Result<(), RobotError> {
+        self.with(|s| {
+            let t = s.truth()?;
+            s.tracker.arm(&t.value, t.stamp);
+            Ok(())
+        })
+    }
+    fn thresholds(&self) -> Result<MovementThresholds, RobotError> {
+        self.with(|s| Ok(s.tracker.thresholds))
+    }
+    fn set_thresholds(&self, t: MovementThresholds) -> Result<(), RobotError> {
+        self.with(|s| {
+            s.tracker.thresholds = t;
+            Ok(())
+        })
+    }
+    fn speed_ratio(&self) -> Result<f64, RobotError> {
+        self.with(|s| Ok(s.speed.ratio))
+    }
+    fn set_speed_ratio(&self, ratio: f64) -> Result<(), RobotError> {
+        self.with(|s| {
+            s.speed.ratio = ratio;
+            s.outbox.push(Command::SpeedRatio(ratio));
+            Ok(())
+        })
+    }
+    fn zero_g(&self) -> Result<bool, RobotError> {
+        self.with(|s| Ok(s.zero_g))
+    }
+    fn set_zero_g(&self, on: bool) -> Result<(), RobotError> {
+        self.with(|s| {
+            s.zero_g = on;
+            if on {
+                s.hold();
+            }
+            Ok(())
+        })
+    }
+    fn commands_enabled(&self) -> Result<bool, RobotError> {
+        self.with(|s| Ok(s.commands))
+    }
+    fn set_commands_enabled(&self, on: bool) -> Result<(), RobotError> {
+        self.with(|s| {
+            s.commands = on;
+            // `publishCommandsOn` sends the current target (the setpoint streams to it) and the
+            // speed ratio, which may have changed while commands were off.
+            s.last_command = f64::NEG_INFINITY;
+            if on {
+                let ratio = s.speed.ratio;
+                s.outbox.push(Command::SpeedRatio(ratio));
+            }
+            Ok(())
+        })
+    }
+    fn hold(&self) -> Result<(), RobotError> {
+        self.with(|s| {
+            s.hold();
+            Ok(())
+        })
+    }
+}
+
+impl Arm for Ros2Part {
+    fn joint_names(&self) -> Vec<String> {
+        self.with(|s| {
+            Ok(s.chain.as_ref().map(|c| c.joint_names().iter().map(|n| n.to_string()).collect()).unwrap_or_default())
+        })
+        .unwrap_or_default()
+    }
+    fn joint_limits(&self) -> Vec<(f64, f64)> {
+        self.with(|s| Ok(s.chain.as_ref().map(Chain::limits).unwrap_or_default())).unwrap_or_default()
+    }
+    fn joint_target(&self) -> Result<Vec<f64>, RobotError> {
+        self.with(|s| Ok(s.joint_target.clone()))
+    }
+    fn joint_state(&self) -> Result<Stamped<JointState>, RobotError> {
+        self.with(|s| {
+            s.heartbeat_fresh()?;
+            s.joints.clone().ok_or_else(|| s.no_state())
+        })
+    }
+    fn set_joint_target(&self, joints: &[f64]) -> Result<(), RobotError> {
+        self.with(|s| {
+            let truth = s.truth()?;
+            s.joint_target = joints.to_vec();
+            if let Some(chain) = &s.chain {
+                // In Joints mode the Cartesian target follows FK of the joint target (§4.1).
+                if let Ok(p) = chain.forward(joints) {
+                    s.target = p;
+                }
+            }
+            s.tracker.set_moving(&truth.value, truth.stamp);
+            Ok(())
+        })
+    }
+    fn control_mode(&self) -> Result<ControlMode, RobotError> {
+        self.with(|s| Ok(s.mode))
+    }
+    fn set_control_mode(&self, mode: ControlMode) -> Result<(), RobotError> {
+        self.with(|s| {
+            s.mode = mode;
+            if mode == ControlMode::Pose {
+                s.hold();
+            }
+            Ok(())
+        })
+    }
+    fn solve_ik(&self, pose: &Pose) -> Result<Option<Vec<f64>>, RobotError> {
+        self.with(|s| {
+            let Some(chain) = &s.chain else { return Ok(None) };
+            let seed = s.joints.as_ref().map(|j| j.value.positions.clone());
+            Ok(solve_from_seeds(chain, pose, seed.as_deref(), &s.neutral, &IkParams::default())
+                .ok()
+                .flatten()
+                .map(|sol| sol.joints))
+        })
+    }
+    fn forward(&self, joints: &[f64]) -> Result<Pose, RobotError> {
+        self.with(|s| {
+            let chain = s.chain.as_ref().ok_or_else(|| self.no("joint model"))?;
+            chain.forward(joints).map_err(|e| RobotError::Config(format!("{e:?}")))
+        })
+    }
+}
+
+impl Gripper for Ros2Part {
+    fn command(&self, percent: f64) -> Result<(), RobotError> {
+        self.with(|s| {
+            s.gripper_last_command = Some(percent);
+            s.outbox.push(Command::Gripper(percent));
+            Ok(())
+        })
+    }
+    fn set_moving_force(&self, percent: f64) -> Result<(), RobotError> {
+        self.with(|s| {
+            s.outbox.push(Command::GripperForce(percent));
+            Ok(())
+        })
+    }
+    /// §8.4: gripping is derived: the last command closed, not moving, above 2 % open.
+    fn state(&self) -> Result<Stamped<GripperState>, RobotError> {
+        self.with(|s| {
+            let at = s.gripper.map(|g| g.0);
+            s.fresh("gripper_state", at)?;
+            let (_, stamp, position, velocity) = s.gripper.ok_or_else(|| s.no_state())?;
+            let moving = velocity.abs() > 1e-6;
+            let closed = s.gripper_last_command.is_some_and(|c| c < 50.0);
+            Ok(Stamped {
+                stamp,
+                value: GripperState { position, moving, gripping: closed && !moving && position > 2.0 },
+            })
+        })
+    }
+}
+
+impl RangeSensor for Ros2Part {
+    fn reading(&self) -> Result<Stamped<RangeReading>, RobotError> {
+        self.with(|s| {
+            s.fresh("range", s.range.map(|r| r.0))?;
+            let (_, stamp, value) = s.range.ok_or_else(|| s.no_state())?;
+            Ok(Stamped { stamp, value })
+        })
+    }
+    fn out_of_range_value(&self) -> f64 {
+        self.with(|s| Ok(s.out_of_range_value)).unwrap_or(65.535)
+    }
+}
+
+impl Head for Ros2Part {
+    fn pan_limits(&self) -> (f64, f64) {
+        crate::baxter::HEAD_PAN_LIMITS
+    }
+    fn tilt_limits(&self) -> Option<(f64, f64)> {
+        None
+    }
+    fn pivot(&self) -> Result<[f64; 3], RobotError> {
+        Ok(crate::baxter::HEAD_PAN_AXIS)
+    }
+    fn set_target(&self, pan: f64, _tilt: f64, speed: f64) -> Result<(), RobotError> {
+        self.with(|s| {
+            s.head_target = pan;
+            s.outbox.push(Command::Head { pan, speed });
+            Ok(())
+        })
+    }
+    fn state(&self) -> Result<HeadState, RobotError> {
+        self.with(|s| {
+            s.heartbeat_fresh()?;
+            let pan = s.head_pan.ok_or_else(|| s.no_state())?;
+            let nodding = s.nod_until.is_some_and(|t| Instant::now() < t);
+            Ok(HeadState { pan, tilt: 0.0, target_pan: s.head_target, target_tilt: 0.0, nodding })
+        })
+    }
+    fn nod(&self) -> Result<(), RobotError> {
+        self.with(|s| {
+            s.nod_until = Some(Instant::now() + std::time::Duration::from_secs(1));
+            s.outbox.push(Command::Nod);
+            Ok(())
+        })
+    }
+    fn hold(&self) -> Result<(), RobotError> {
+        self.with(|s| {
+            if let Some(p) = s.head_pan {
+                s.head_target = p;
+                s.outbox.push(Command::Head { pan: p, speed: 0.0 });
+            }
+            Ok(())
+        })
+    }
+}
+
+impl Flight for Ros2Part {
+    fn arm(&self) -> Result<(), RobotError> {
+        self.flight_command(Command::Mode("ARMED"), None, FlightState::Armed)
+    }
+    fn disarm(&self) -> Result<(), RobotError> {
+        self.flight_command(Command::Mode("DISARMED"), None, FlightState::Disarmed)
+    }
+    fn takeoff(&self) -> Result<(), RobotError> {
+        self.flight_command(Command::Mode("TAKEOFF"), Some("takeoff"), FlightState::TakingOff)
+    }
+    fn land(&self) -> Result<(), RobotError> {
+        self.flight_command(Command::Mode("LAND"), Some("land"), FlightState::Landing)
+    }
+    fn reset(&self) -> Result<(), RobotError> {
+        self.flight_command(Command::Mode("DISARMED"), Some("reset"), FlightState::Disarmed)
+    }
+    fn flight_state(&self) -> Result<FlightState, RobotError> {
+        self.with(|s| {
+            s.fresh("state", s.flight.map(|f| f.0))?;
+            s.flight.map(|f| f.1).ok_or_else(|| s.no_state())
+        })
+    }
+    fn reset_transform(&self) -> Result<(), RobotError> {
+        self.with(|s| {
+            s.outbox.push(Command::Pulse("reset_transform"));
+            Ok(())
+        })
+    }
+    fn toggle_transform(&self) -> Result<bool, RobotError> {
+        self.with(|s| {
+            s.transform_on = !s.transform_on;
+            s.outbox.push(Command::Pulse("toggle_transform"));
+            Ok(s.transform_on)
+        })
+    }
+    fn position_hold(&self) -> Result<bool, RobotError> {
+        self.with(|s| Ok(s.transform_on))
+    }
+}
+
+impl Ros2Part {
+    /// pidrone sends a mode string, ardrone an Empty on its own topic. The state is `next`
+    /// until the robot says otherwise.
+    fn flight_command(
+        &self,
+        mode: Command,
+        ardrone: Option<&'static str>,
+        next: FlightState,
+    ) -> Result<(), RobotError> {
+        let kind = self.kind;
+        self.with(|s| {
+            s.heartbeat_fresh()?;
+            match (kind, ardrone) {
+                (Kind::Ardrone, Some(key)) => s.outbox.push(Command::Pulse(key)),
+                (Kind::Ardrone, None) => return Ok(()),
+                _ => s.outbox.push(mode),
+            }
+            if let Some((at, before)) = s.flight {
+                if before != next {
+                    s.flight_left = Some((before, Instant::now()));
+                    s.flight = Some((at, next));
+                }
+            }
+            Ok(())
+        })
+    }
+}
+
+impl Camera for Ros2Part {
+    fn model(&self) -> CameraModel {
+        self.with(|s| s.camera.as_ref().map(|c| c.model.clone()).ok_or_else(|| self.no("camera"))).unwrap_or(
+            CameraModel {
+                width: 0,
+                height: 0,
+                mu: [0.0; 2],
+                kappa: [0.0; 2],
+                center: [0.0; 2],
+                crop: [0.0; 2],
+                r: [[1.0, 0.0], [0.0, 1.0]],
+            },
+        )
+    }
+    fn hand_offset(&self) -> Result<Pose, RobotError> {
+        self.with(|s| s.camera.as_ref().map(|c| c.hand_offset).ok_or_else(|| self.no("camera")))
+    }
+    fn set_hand_offset(&self, offset: Pose) -> Result<(), RobotError> {
+        self.with(|s| {
+            let c = s.camera.as_mut().ok_or_else(|| self.no("camera"))?;
+            c.hand_offset = offset;
+            Ok(())
+        })
+    }
+    fn set_subscribed(&self, on: bool) -> Result<(), RobotError> {
+        self.with(|s| {
+            let c = s.camera.as_mut().ok_or_else(|| self.no("camera"))?;
+            c.subscribed = on;
+            if !on {
+                c.pending.clear();
+            }
+            Ok(())
+        })
+    }
+    fn take_frames(&self) -> Result<Vec<Arc<Frame>>, RobotError> {
+        self.with(|s| {
+            let c = s.camera.as_mut().ok_or_else(|| self.no("camera"))?;
+            Ok(c.pending.drain(..).collect())
+        })
+    }
+    fn latest(&self) -> Result<Option<Stamped<Arc<Frame>>>, RobotError> {
+        self.with(|s| {
+            let c = s.camera.as_ref().ok_or_else(|| self.no("camera"))?;
+            Ok(c.latest.clone().map(|f| Stamped { stamp: f.stamp, value: f }))
+        })
+    }
+}

@@ -1,0 +1,447 @@
+//! `back sim` (robots.md §8.5): the simulator as a ROS 2 node. For each config it serves the
+//! topics of §8.4 from the robot's side: it publishes what a ros2 config subscribes (true pose,
+//! joints, gripper, range, camera, flight state) and obeys what it publishes. `/back/estop`
+//! holds every robot; with test hooks, `/back_sim/control` freezes state, blocks or displaces.
+
+use super::client::supported;
+use super::machine_topics::ESTOP_TOPIC;
+use super::msgs::{
+    Bool, Empty, Float64, Header, Image, JointState as JointMsg, Pose as PoseMsg, PoseStamped, Range as RangeMsg,
+    StringMsg, Time,
+};
+use super::participant::{RosNode, RosResult};
+use crate::capability::{Capability, ControlMode, EStop, RobotHandles};
+use crate::config::{Kind, RobotConfig};
+use crate::sim::{Scene, SimClock, SimWorld};
+use ros2_client::{Publisher, Subscription};
+use std::collections::HashSet;
+use std::sync::{Arc, Mutex};
+
+/// The topic on which tests steer the simulator (`--test-hooks`).
+pub const CONTROL_TOPIC: &str = "/back_sim/control";
+
+/// One served robot.
+struct Served {
+    handles: RobotHandles,
+    part: usize,
+    kind: Kind,
+    frame: &'static str,
+    pose: Publisher<PoseStamped>,
+    joint_states: Option<Publisher<JointMsg>>,
+    gripper_state: Option<Publisher<JointMsg>>,
+    range: Option<(Publisher<RangeMsg>, f32, f32)>,
+    camera: Option<Publisher<Image>>,
+    flight_state: Option<Publisher<StringMsg>>,
+    target_pose: Option<Subscription<PoseStamped>>,
+    target_plain: Option<Subscription<PoseMsg>>,
+    joint_command: Option<Subscription<JointMsg>>,
+    speed_ratio: Option<Subscription<Float64>>,
+    gripper_command: Option<Subscription<Float64>>,
+    gripper_force: Option<Subscription<Float64>>,
+    head_command: Option<Subscription<JointMsg>>,
+    head_nod: Option<Subscription<Bool>>,
+    mode: Option<Subscription<StringMsg>>,
+    pulses: Vec<(&'static str, Subscription<Empty>)>,
+    last_gripper: Option<f64>,
+}
+
+/// The simulator serving its robots on the graph.
+pub struct SimServer {
+    world: Arc<Mutex<SimWorld>>,
+    served: Vec<Served>,
+    estop: Subscription<Empty>,
+    control: Option<Subscription<StringMsg>>,
+    frozen: HashSet<String>,
+    node: RosNode,
+}
+
+impl SimServer {
+    /// A world for `configs` on `scene`, and their topics on `node`.
+    pub fn new(node: RosNode, configs: &[RobotConfig], scene: Scene, test_hooks: bool) -> RosResult<SimServer> {
+        if let Some(c) = configs.iter().find(|c| !supported(c.kind)) {
+            return Err(format!(
+                "{}: `back sim` serves baxter, pidrone and ardrone configs; the ROS 2 topics of kind {} are not built yet",
+                c.file,
+                c.kind.name()
+            ));
+        }
+        // `back sim` is the robot: it ignores `backend` and simulates every config.
+        let sims: Vec<RobotConfig> = configs
+            .iter()
+            .cloned()
+            .map(|mut c| {
+                c.backend = crate::config::Backend::Sim;
+                c
+            })
+            .collect();
+        let (world, handles) = crate::sim::build(&sims, scene, SimClock::new(), EStop::new());
+        let mut served = vec![];
+        for (cfg, h) in sims.iter().zip(handles) {
+            served.push(Served::new(&node, cfg, h)?);
+        }
+        if let Ok(mut w) = world.lock() {
+            w.prime();
+        }
+        Ok(SimServer {
+            world,
+            served,
+            estop: node.subscription(ESTOP_TOPIC, true)?,
+            control: if test_hooks { Some(node.subscription(CONTROL_TOPIC, true)?) } else { None },
+            frozen: HashSet::new(),
+            node,
+        })
+    }
+
+    /// The world (for a renderer or a test).
+    pub fn world(&self) -> &Arc<Mutex<SimWorld>> {
+        &self.world
+    }
+
+    /// One tick: obey the commands that arrived, step the world, publish every robot's state.
+    /// Returns lines to log (rejected commands and messages).
+    pub fn tick(&mut self) -> Vec<String> {
+        let mut log = vec![];
+        if super::drain(&self.estop, ESTOP_TOPIC).0.into_iter().next().is_some() {
+            for s in &self.served {
+                s.handles.hold_all();
+            }
+            log.push("e-stop: every robot holds".into());
+        }
+        if let Some(c) = &self.control {
+            let (msgs, bad) = super::drain(c, CONTROL_TOPIC);
+            log.extend(bad);
+            for m in msgs {
+                if let Err(e) = self.hook(&m.data) {
+                    log.push(format!("{CONTROL_TOPIC}: {e}"));
+                }
+            }
+        }
+        for s in &mut self.served {
+            log.extend(s.obey());
+        }
+        if let Ok(mut w) = self.world.lock() {
+            w.step();
+        }
+        let now = self.world.lock().map(|w| w.time()).unwrap_or(0.0);
+        for s in &mut self.served {
+            if !self.frozen.contains(s.handles.name()) {
+                s.publish(now, &self.node);
+            }
+        }
+        log
+    }
+
+    /// `/back_sim/control`: `freeze_state NAME 0|1`, `block NAME 0|1`, `displace NAME dx dy dz`.
+    fn hook(&mut self, line: &str) -> Result<(), String> {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        let part = |name: &str| {
+            self.served.iter().find(|s| s.handles.name() == name).map(|s| s.part).ok_or(format!("no robot `{name}`"))
+        };
+        let flag = |v: &str| match v {
+            "0" => Ok(false),
+            "1" => Ok(true),
+            _ => Err(format!("`{v}` is not 0 or 1")),
+        };
+        match words.as_slice() {
+            ["freeze_state", name, on] => {
+                part(name)?;
+                if flag(on)? {
+                    self.frozen.insert(name.to_string());
+                } else {
+                    self.frozen.remove(*name);
+                }
+            }
+            ["block", name, on] => {
+                let i = part(name)?;
+                let on = flag(on)?;
+                self.world.lock().map_err(|_| "the world is poisoned")?.block(i, on);
+            }
+            ["displace", name, dx, dy, dz] => {
+                let i = part(name)?;
+                let mut d = [0.0; 3];
+                for (o, v) in d.iter_mut().zip([dx, dy, dz]) {
+                    *o = v.parse().map_err(|_| format!("`{v}` is not a number"))?;
+                }
+                self.world.lock().map_err(|_| "the world is poisoned")?.displace(i, d);
+            }
+            _ => return Err(format!("unknown control `{line}`")),
+        }
+        Ok(())
+    }
+}
+
+/// Logs a refused command.
+fn note(log: &mut Vec<String>, name: &str, r: Result<(), crate::capability::RobotError>, what: &str) {
+    if let Err(e) = r {
+        log.push(format!("`{name}` {what}: {e}"));
+    }
+}
+
+impl Served {
+    fn new(node: &RosNode, cfg: &RobotConfig, handles: RobotHandles) -> RosResult<Served> {
+        let topics = cfg.config.ros2.clone().unwrap_or_default().topics.unwrap_or_default();
+        let topic = |key: &str| {
+            topics.get(key).cloned().ok_or_else(|| format!("config `{}` has no [ros2.topics] {key}", cfg.name()))
+        };
+        let baxter = cfg.kind == Kind::Baxter;
+        let drone = matches!(cfg.kind, Kind::Pidrone | Kind::Ardrone);
+        let has = |c| cfg.has(c);
+        let pub_if = |on: bool, key: &str, _depth: usize| -> RosResult<Option<String>> {
+            if on {
+                topic(key).map(Some)
+            } else {
+                Ok(None)
+            }
+        };
+        let part = handles.sim.as_ref().map(|s| s.index()).ok_or("a simulated config has no sim part")?;
+        let range = match (&handles.range, has(Capability::Range)) {
+            (Some(_), true) => {
+                let r = cfg.config.range.clone().unwrap_or_default();
+                let (lo, hi) = (r.min_range.unwrap_or(0.0) as f32, r.max_range.unwrap_or(f64::INFINITY) as f32);
+                Some((node.publisher(&topic("range")?, 1)?, lo, hi))
+            }
+            _ => None,
+        };
+        Ok(Served {
+            part,
+            kind: cfg.kind,
+            frame: if baxter { "base" } else { "odom" },
+            pose: node.publisher(&topic(if baxter { "endpoint_pose" } else { "pose" })?, 1)?,
+            joint_states: pub_if(baxter, "joint_states", 1)?.map(|t| node.publisher(&t, 1)).transpose()?,
+            gripper_state: pub_if(baxter && has(Capability::Gripper), "gripper_state", 1)?
+                .map(|t| node.publisher(&t, 1))
+                .transpose()?,
+            range,
+            camera: pub_if(has(Capability::Camera), "camera", 1)?.map(|t| node.publisher(&t, 2)).transpose()?,
+            flight_state: pub_if(drone, "state", 1)?.map(|t| node.publisher(&t, 1)).transpose()?,
+            target_pose: pub_if(cfg.kind != Kind::Ardrone, "target_pose", 1)?
+                .map(|t| node.subscription(&t, true))
+                .transpose()?,
+            target_plain: pub_if(cfg.kind == Kind::Ardrone, "target_pose", 1)?
+                .map(|t| node.subscription(&t, true))
+                .transpose()?,
+            joint_command: pub_if(baxter && has(Capability::Arm), "joint_command", 1)?
+                .map(|t| node.subscription(&t, true))
+                .transpose()?,
+            speed_ratio: pub_if(baxter, "speed_ratio", 1)?.map(|t| node.subscription(&t, true)).transpose()?,
+            gripper_command: pub_if(baxter && has(Capability::Gripper), "gripper_command", 1)?
+                .map(|t| node.subscription(&t, true))
+                .transpose()?,
+            gripper_force: pub_if(baxter && has(Capability::Gripper), "gripper_force", 1)?
+                .map(|t| node.subscription(&t, true))
+                .transpose()?,
+            head_command: pub_if(baxter && has(Capability::Head), "head_command", 1)?
+                .map(|t| node.subscription(&t, true))
+                .transpose()?,
+            head_nod: pub_if(baxter && has(Capability::Head), "head_nod", 1)?
+                .map(|t| node.subscription(&t, true))
+                .transpose()?,
+            mode: pub_if(cfg.kind == Kind::Pidrone, "mode", 1)?.map(|t| node.subscription(&t, true)).transpose()?,
+            pulses: {
+                let keys: &[&'static str] = match cfg.kind {
+                    Kind::Pidrone => &["reset_transform", "toggle_transform"],
+                    Kind::Ardrone => &["takeoff", "land", "reset"],
+                    _ => &[],
+                };
+                let mut v = vec![];
+                for &k in keys {
+                    v.push((k, node.subscription(&topic(k)?, true)?));
+                }
+                v
+            },
+            handles,
+            last_gripper: None,
+        })
+    }
+
+    /// Applies the commands that arrived since the last tick (through the sim's limiters).
+    fn obey(&mut self) -> Vec<String> {
+        let mut log = vec![];
+        let name = self.handles.name().to_string();
+        let h = &self.handles;
+        let mut targets: Vec<Result<crate::capability::Pose, String>> = vec![];
+        if let Some(sub) = &self.target_pose {
+            let (m, bad) = super::drain(sub, "target_pose");
+            log.extend(bad);
+            targets.extend(m.into_iter().map(|p| p.pose.to_isometry()));
+        }
+        if let Some(sub) = &self.target_plain {
+            let (m, bad) = super::drain(sub, "target_pose");
+            log.extend(bad);
+            targets.extend(m.into_iter().map(|p| p.to_isometry()));
+        }
+        let joints = self.joint_command.as_ref().map(|s| super::drain(s, "joint_command"));
+        if let (Some(ee), Some(Ok(t))) = (&h.end_effector, targets.into_iter().last()) {
+            let in_joints = h.arm.as_ref().and_then(|a| a.control_mode().ok()) == Some(ControlMode::Joints);
+            if !in_joints {
+                note(&mut log, &name, ee.set_target(t), "target_pose");
+            }
+        }
+        if let (Some(arm), Some((msgs, bad))) = (&h.arm, joints) {
+            log.extend(bad);
+            if let Some(m) = msgs.last() {
+                let names = arm.joint_names();
+                let q: Option<Vec<f64>> = names
+                    .iter()
+                    .map(|n| m.name.iter().position(|x| x == n).and_then(|i| m.position.get(i).copied()))
+                    .collect();
+                match q {
+                    Some(q) => {
+                        if arm.control_mode().ok() != Some(ControlMode::Joints) {
+                            note(&mut log, &name, arm.set_control_mode(ControlMode::Joints), "joint_command");
+                        }
+                        note(&mut log, &name, arm.set_joint_target(&q), "joint_command");
+                    }
+                    None => log.push(format!("`{name}` joint_command: joints missing (need {})", names.join(", "))),
+                }
+            }
+        }
+        if let (Some(ee), Some(sub)) = (&h.end_effector, &self.speed_ratio) {
+            if let Some(m) = super::drain(sub, "speed_ratio").0.last() {
+                note(&mut log, &name, ee.set_speed_ratio(m.data), "speed_ratio");
+            }
+        }
+        if let (Some(g), Some(sub)) = (&h.gripper, &self.gripper_command) {
+            if let Some(m) = super::drain(sub, "gripper_command").0.last() {
+                note(&mut log, &name, g.command(m.data), "gripper_command");
+            }
+        }
+        if let (Some(g), Some(sub)) = (&h.gripper, &self.gripper_force) {
+            if let Some(m) = super::drain(sub, "gripper_force").0.last() {
+                note(&mut log, &name, g.set_moving_force(m.data), "gripper_force");
+            }
+        }
+        if let (Some(head), Some(sub)) = (&h.head, &self.head_command) {
+            if let Some(m) = super::drain(sub, "head_command").0.last() {
+                let pan = m.name.iter().position(|n| n == "head_pan").and_then(|i| m.position.get(i).copied());
+                let speed = m.velocity.first().copied().filter(|v| *v > 0.0).unwrap_or(1.0);
+                if let Some(pan) = pan {
+                    note(&mut log, &name, head.set_target(pan, 0.0, speed), "head_command");
+                }
+            }
+        }
+        if let (Some(head), Some(sub)) = (&h.head, &self.head_nod) {
+            if super::drain(sub, "head_nod").0.iter().any(|b| b.data) {
+                note(&mut log, &name, head.nod(), "head_nod");
+            }
+        }
+        if let (Some(f), Some(sub)) = (&h.flight, &self.mode) {
+            for m in super::drain(sub, "mode").0 {
+                let r = match m.data.as_str() {
+                    "ARMED" => f.arm(),
+                    "DISARMED" => f.disarm(),
+                    "TAKEOFF" => f.takeoff(),
+                    "LAND" => f.land(),
+                    other => {
+                        log.push(format!("`{name}` mode: unknown mode `{other}`"));
+                        Ok(())
+                    }
+                };
+                note(&mut log, &name, r, "mode");
+            }
+        }
+        if let Some(f) = &h.flight {
+            for (key, sub) in &self.pulses {
+                if super::drain(sub, key).0.is_empty() {
+                    continue;
+                }
+                let r = match *key {
+                    "takeoff" => f.takeoff(),
+                    "land" => f.land(),
+                    "reset" => f.reset(),
+                    "reset_transform" => f.reset_transform(),
+                    _ => f.toggle_transform().map(|_| ()),
+                };
+                note(&mut log, &name, r, key);
+            }
+        }
+        log
+    }
+
+    /// Publishes the robot's state at sim time `now`.
+    fn publish(&mut self, now: f64, node: &RosNode) {
+        let h = &self.handles;
+        let header = |frame: &str| Header { stamp: Time::from_seconds(now), frame_id: frame.to_string() };
+        if let Some(ee) = &h.end_effector {
+            if let Ok(p) = ee.true_pose() {
+                let _ = self
+                    .pose
+                    .publish(PoseStamped { header: header(self.frame), pose: PoseMsg::from_isometry(&p.value) });
+            }
+        }
+        if let (Some(p), Some(arm)) = (&self.joint_states, &h.arm) {
+            if let Ok(j) = arm.joint_state() {
+                let mut name = j.value.names.clone();
+                let mut position = j.value.positions.clone();
+                if let Some(Ok(head)) = h.head.as_ref().map(|h| h.state()) {
+                    name.push("head_pan".into());
+                    position.push(head.pan);
+                }
+                let _ = p.publish(JointMsg { header: header(""), name, position, velocity: vec![], effort: vec![] });
+            }
+        }
+        if let (Some(p), Some(g)) = (&self.gripper_state, &h.gripper) {
+            if let Ok(s) = g.state() {
+                let pos = s.value.position;
+                // Percent per second while the fingers move (never exactly 0 then: the client
+                // reads "moving" from it).
+                let velocity = if s.value.moving {
+                    let v = self.last_gripper.map_or(0.0, |last| (pos - last) / crate::sim::DT);
+                    if v == 0.0 {
+                        1e-3
+                    } else {
+                        v
+                    }
+                } else {
+                    0.0
+                };
+                self.last_gripper = Some(pos);
+                let _ = p.publish(JointMsg {
+                    header: header(""),
+                    name: vec!["gripper".into()],
+                    position: vec![pos],
+                    velocity: vec![velocity],
+                    effort: vec![],
+                });
+            }
+        }
+        if let (Some((p, lo, hi)), Some(r)) = (&self.range, &h.range) {
+            if let Ok(s) = r.reading() {
+                let range = s.value.range.map_or(f32::INFINITY, |v| v as f32);
+                let _ = p.publish(RangeMsg {
+                    header: header(""),
+                    radiation_type: RangeMsg::INFRARED,
+                    field_of_view: 0.01,
+                    min_range: *lo,
+                    max_range: *hi,
+                    range,
+                    variance: 0.0,
+                });
+            }
+        }
+        if let (Some(p), Some(f)) = (&self.flight_state, &h.flight) {
+            if let Ok(s) = f.flight_state() {
+                let _ = p.publish(StringMsg { data: s.name().into() });
+            }
+        }
+        if let (Some(p), Some(cam)) = (&self.camera, &h.camera) {
+            // Frames are rendered only while someone listens (§7.6).
+            let listening = node.subscribers(p) > 0;
+            let _ = cam.set_subscribed(listening);
+            if listening {
+                for f in cam.take_frames().unwrap_or_default() {
+                    let _ = p.publish(Image {
+                        header: header(&f.camera),
+                        height: f.height,
+                        width: f.width,
+                        encoding: "bgr8".into(),
+                        is_bigendian: 0,
+                        step: 3 * f.width,
+                        data: f.bgr.clone(),
+                    });
+                }
+            }
+        }
+        let _ = self.kind;
+    }
+}

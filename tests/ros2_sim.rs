@@ -1,0 +1,223 @@
+//! `back sim` in one process, a Back machine with `--backend ros2` in another, over real DDS on
+//! loopback (robots.md §8.4, §8.5; §10 tests 26, 35, 63 and the issue's end-to-end and fault
+//! tests). The same programs run in-process on the simulator for reference.
+#![cfg(feature = "ros2")]
+
+#[path = "common/ros2.rs"]
+mod ros2_common;
+
+use back_robots::ros2::{drain, test_domain, JointState, PoseStamped, StringMsg, CONTROL_TOPIC};
+use ros2_common::{wait_line, Back, Peer};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// `back ARGS… -e PROGRAM`, to its end: (status, stdout lines, stderr).
+fn run(args: &[&str], program: &str) -> (bool, Vec<String>, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_back"))
+        .args(args)
+        .args(["-e", program])
+        .env("HOME", std::env::temp_dir())
+        .stdin(Stdio::null())
+        .output()
+        .expect("back runs");
+    let stdout = String::from_utf8_lossy(&out.stdout).lines().map(str::to_string).collect();
+    (out.status.success(), stdout, String::from_utf8_lossy(&out.stderr).to_string())
+}
+
+fn numbers(line: &str) -> Vec<f64> {
+    line.split_whitespace().filter_map(|w| w.parse().ok()).collect()
+}
+
+/// The simulator serving `robot` on `domain`, and a note of its start on stderr.
+fn sim(robot: &str, domain: &str, hooks: bool) -> Back {
+    let mut args = vec!["sim", "--robot", robot, "--domain", domain];
+    if hooks {
+        args.push("--test-hooks");
+    }
+    Back::start(&args)
+}
+
+const BAXTER_PROGRAM: &str = "0.001 setW1GoThresh 0.02 setGridSize xUp yUp waitUntilAtCurrentPosition truePose print \
+     eeRange print closeGripper waitUntilGripperNotMoving gripperPosition print isGripperGripping print \
+     openGripper waitUntilGripperNotMoving gripperPosition print movementState print";
+
+#[test]
+fn a_baxter_arm_moves_grips_and_ranges_over_dds_as_it_does_in_process() {
+    let domain = test_domain().to_string();
+    let _sim = sim("baxter_left", &domain, false);
+    let (ok, remote, err) = run(&["--robot", "baxter_left", "--backend", "ros2", "--domain", &domain], BAXTER_PROGRAM);
+    assert!(ok, "{remote:?}\n{err}");
+    let (ok, local, err) = run(&["--robot", "baxter_left", "--fast"], BAXTER_PROGRAM);
+    assert!(ok, "{local:?}\n{err}");
+    assert_eq!(remote.len(), 6, "{remote:?}");
+    // The true pose reached the moved target (within w1GoThresh = 1 mm) on both.
+    let (r, l) = (numbers(&remote[0]), numbers(&local[0]));
+    for i in 0..3 {
+        assert!((r[i] - l[i]).abs() < 2e-3, "true pose over DDS {r:?}, in process {l:?}");
+    }
+    // The range reading travels as a float32.
+    assert!((numbers(&remote[1])[0] - numbers(&local[1])[0]).abs() < 1e-4, "{} vs {}", remote[1], local[1]);
+    // Closed on nothing: 0 % and not gripping; open again: 100 %.
+    assert_eq!(&remote[2..5], &local[2..5]);
+    assert_eq!(remote[2..5], ["0.0", "0", "100.0"]);
+    assert_eq!(remote[5], "STOPPED");
+}
+
+#[test]
+fn a_drone_takes_off_flies_a_square_and_lands_over_dds() {
+    let domain = test_domain().to_string();
+    let _sim = sim("pidrone", &domain, false);
+    let program = "1 setSpeed armMotors takeoff flightState print eeRange print 0.5 setGridSize \
+         xUp waitUntilAtCurrentPosition yUp waitUntilAtCurrentPosition truePose print \
+         xDown waitUntilAtCurrentPosition yDown waitUntilAtCurrentPosition land disarmMotors \
+         flightState print truePose print";
+    let (ok, out, err) = run(&["--robot", "pidrone", "--backend", "ros2", "--domain", &domain], program);
+    assert!(ok, "{out:?}\n{err}");
+    assert_eq!(out.len(), 5, "{out:?}");
+    assert_eq!(out[0], "FLYING");
+    let altitude = numbers(&out[1])[0];
+    let corner = numbers(&out[2]);
+    assert!((corner[0] - 0.5).abs() < 0.035 && (corner[1] - 0.5).abs() < 0.035, "{corner:?}");
+    assert!((altitude - corner[2]).abs() < 0.02, "range {altitude} while flying at {}", corner[2]);
+    assert_eq!(out[3], "DISARMED");
+    let landed = numbers(&out[4]);
+    assert!(landed[0].abs() < 0.035 && landed[1].abs() < 0.035 && landed[2].abs() < 0.02, "{landed:?}");
+}
+
+/// A client REPL driving `baxter_left` over ROS 2 on `domain`.
+fn client(domain: &str) -> Back {
+    Back::start(&["--robot", "baxter_left", "--backend", "ros2", "--domain", domain])
+}
+
+#[test]
+fn a_killed_sim_is_reported_stale_and_the_machine_commands_nothing_further() {
+    let domain = test_domain();
+    let d = domain.to_string();
+    let mut sim = sim("baxter_left", &d, false);
+    let peer = Peer::new(domain);
+    let targets = peer.node.subscription::<PoseStamped>("/robot/limb/left/target_pose", false).expect("subscription");
+    let mut c = client(&d);
+    let rx = c.lines();
+    let mut seen = vec![];
+    c.line("0.3 setGridSize yDown \"moving\" print");
+    assert!(wait_line(&rx, "moving", Duration::from_secs(15), &mut seen).is_some(), "{seen:?}");
+    std::thread::sleep(Duration::from_millis(300));
+    let killed = Instant::now();
+    sim.kill();
+    let stale = wait_line(&rx, "robot commanded to stop", Duration::from_secs(5), &mut seen);
+    let stale = stale.unwrap_or_else(|| panic!("no stale notice: {seen:?}"));
+    // state_timeout_s is 0.5 s; the notice comes within a tick or two of it (and the REPL's
+    // own output path).
+    let after = stale.duration_since(killed);
+    assert!(after >= Duration::from_millis(450) && after < Duration::from_millis(1500), "stale after {after:?}");
+    // The one stop command went out; from then on nothing.
+    std::thread::sleep(Duration::from_millis(200));
+    drain(&targets, "target_pose");
+    std::thread::sleep(Duration::from_secs(1));
+    assert!(drain(&targets, "target_pose").0.is_empty(), "commands after the robot went stale");
+    // Words that need state fail with the stale error; the machine stays usable.
+    c.line("truePose");
+    let m = wait_line(&rx, "has no state on /robot/limb/left/endpoint_pose", Duration::from_secs(5), &mut seen);
+    assert!(m.is_some(), "{seen:?}");
+    c.line("20 22 + print");
+    assert!(wait_line(&rx, "42", Duration::from_secs(5), &mut seen).is_some(), "{seen:?}");
+}
+
+#[test]
+fn frozen_state_stops_the_arm_and_fresh_state_brings_it_back() {
+    let domain = test_domain();
+    let d = domain.to_string();
+    let _sim = sim("baxter_left", &d, true);
+    let peer = Peer::new(domain);
+    let control = peer.node.publisher::<StringMsg>(CONTROL_TOPIC, 8).expect("publisher");
+    assert!(peer.node.wait_for_subscriber(&control, Duration::from_secs(10)), "the sim has no control topic");
+    let mut c = client(&d);
+    let rx = c.lines();
+    let mut seen = vec![];
+    c.line("truePose \"fresh\" print");
+    assert!(wait_line(&rx, "fresh", Duration::from_secs(15), &mut seen).is_some(), "{seen:?}");
+    let frozen = Instant::now();
+    control.publish(StringMsg { data: "freeze_state baxter_left 1".into() }).expect("publish");
+    let stale = wait_line(&rx, "robot commanded to stop", Duration::from_secs(5), &mut seen).expect("stale notice");
+    assert!(stale.duration_since(frozen) < Duration::from_millis(1500), "{:?}", stale.duration_since(frozen));
+    for word in ["truePose", "xUp", "waitUntilAtCurrentPosition"] {
+        c.line(word);
+        let e = wait_line(
+            &rx,
+            &format!("`{word}`: config `baxter_left` has no state on"),
+            Duration::from_secs(5),
+            &mut seen,
+        );
+        assert!(e.is_some(), "{word}: {seen:?}");
+    }
+    control.publish(StringMsg { data: "freeze_state baxter_left 0".into() }).expect("publish");
+    assert!(
+        wait_line(&rx, "state on /robot/limb/left/endpoint_pose again", Duration::from_secs(5), &mut seen).is_some()
+    );
+    c.line("clearData truePose eePosePX \"back\" print");
+    assert!(wait_line(&rx, "back", Duration::from_secs(5), &mut seen).is_some(), "{seen:?}");
+}
+
+#[test]
+fn publish_commands_off_sends_nothing_on_the_command_topics() {
+    let domain = test_domain();
+    let d = domain.to_string();
+    let _sim = sim("baxter_left", &d, false);
+    let peer = Peer::new(domain);
+    let targets = peer.node.subscription::<PoseStamped>("/robot/limb/left/target_pose", false).expect("subscription");
+    let joints = peer.node.subscription::<JointState>("/robot/limb/left/joint_command", false).expect("subscription");
+    let speeds = peer
+        .node
+        .subscription::<back_robots::ros2::Float64>("/robot/limb/left/set_speed_ratio", false)
+        .expect("subscription");
+    let mut c = client(&d);
+    let rx = c.lines();
+    let mut seen = vec![];
+    c.line("publishCommandsOff \"off\" print");
+    assert!(wait_line(&rx, "off", Duration::from_secs(15), &mut seen).is_some(), "{seen:?}");
+    std::thread::sleep(Duration::from_millis(300));
+    drain(&targets, "t");
+    drain(&joints, "j");
+    drain(&speeds, "s");
+    // 100 ticks of moves.
+    c.line("0.01 setGridSize 0.3 setSpeed ( xUp yUp 0.01 waitForSeconds ) 100 replicateWord \"moved\" print");
+    assert!(wait_line(&rx, "moved", Duration::from_secs(15), &mut seen).is_some(), "{seen:?}");
+    std::thread::sleep(Duration::from_millis(300));
+    let counts = (drain(&targets, "t").0.len(), drain(&joints, "j").0.len(), drain(&speeds, "s").0.len());
+    assert_eq!(counts, (0, 0, 0), "target_pose, joint_command, speed_ratio messages while commands were off");
+    c.line("publishCommandsOn");
+    let end = Instant::now() + Duration::from_secs(5);
+    let mut resumed = 0;
+    while resumed == 0 && Instant::now() < end {
+        resumed += drain(&targets, "t").0.len();
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(resumed > 0, "publishCommandsOn resumed nothing");
+}
+
+/// robots.md §9.2: 121 range readings on a 10 cm grid, left on the data stack.
+const RASTER: &str = "0.55 0.45 0.083 0 1 0 0 createEEPose \"rasterStart\" store \
+    ( 0.001 setW1GoThresh 0.01 setGridSize quarterImpulse rasterStart assumePose comeToStop \
+      ( ( eeRange xUp waitUntilAtCurrentPosition ) 10 replicateWord eeRange \
+        ( xDown ) 10 replicateWord yUp waitUntilAtCurrentPosition ) 11 replicateWord ) \"rasterScan\" store \
+    rasterScan";
+
+#[test]
+fn the_dissertation_raster_over_dds_reads_what_the_in_process_sim_reads() {
+    let domain = test_domain().to_string();
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/scenes/raster.toml");
+    let _sim = Back::start(&["sim", "--robot", "baxter_left", "--scene", scene, "--domain", &domain]);
+    let remote_args = ["--robot", "baxter_left", "--scene", scene, "--backend", "ros2", "--domain", &domain, "--stack"];
+    let (ok, remote, err) = run(&remote_args, RASTER);
+    assert!(ok, "{err}");
+    let (ok, local, err) = run(&["--robot", "baxter_left", "--scene", scene, "--fast", "--stack"], RASTER);
+    assert!(ok, "{err}");
+    let read = |v: &[String]| -> Vec<f64> { v.iter().map(|l| l.parse().expect("a reading")).collect() };
+    let (remote, local) = (read(&remote), read(&local));
+    assert_eq!((remote.len(), local.len()), (121, 121));
+    for (i, (r, l)) in remote.iter().zip(&local).enumerate() {
+        assert!((r - l).abs() <= 2e-3, "reading {i}: {r} over DDS, {l} in process");
+    }
+    // The block is seen over DDS too: 16 readings on its top.
+    assert_eq!(remote.iter().filter(|r| (**r - 0.205).abs() < 2e-3).count(), 16);
+}
