@@ -69,9 +69,25 @@ fn bad_robot_names_configs_and_backends_exit_2_before_anything_starts() {
     assert_eq!(text(&o.stdout), "", "no machine started");
     insta::assert_snapshot!("robot_config_errors", text(&o.stderr));
 
-    let o = back(&["--robot", "baxter_left", "--backend", "ros2", "-e", "1"], &repo());
-    assert_eq!(o.status.code(), Some(2));
-    assert!(text(&o.stderr).contains("ros2"), "{}", text(&o.stderr));
+    // Without the feature a ros2 config cannot start; with it, a ros2 arm nobody serves starts
+    // after the fresh-state wait and says so.
+    #[cfg(not(feature = "ros2"))]
+    {
+        let o = back(&["--robot", "baxter_left", "--backend", "ros2", "-e", "1"], &repo());
+        assert_eq!(o.status.code(), Some(2));
+        assert!(text(&o.stderr).contains("ros2"), "{}", text(&o.stderr));
+    }
+    #[cfg(feature = "ros2")]
+    {
+        let domain = back_robots::ros2::test_domain().to_string();
+        let o = back(&["--robot", "baxter_left", "--backend", "ros2", "--domain", &domain, "-e", "1 print"], &repo());
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+        assert!(
+            text(&o.stderr).contains("`baxter_left`: no state on /robot/limb/left/endpoint_pose yet"),
+            "{}",
+            text(&o.stderr)
+        );
+    }
 }
 
 #[test]

@@ -221,3 +221,33 @@ fn the_dissertation_raster_over_dds_reads_what_the_in_process_sim_reads() {
     // The block is seen over DDS too: 16 readings on its top.
     assert_eq!(remote.iter().filter(|r| (**r - 0.205).abs() < 2e-3).count(), 16);
 }
+
+#[test]
+fn a_message_of_the_wrong_type_on_a_robot_topic_is_rejected_with_a_logged_error() {
+    let domain = test_domain();
+    let d = domain.to_string();
+    let peer = Peer::new(domain);
+    // Someone publishes strings, and then a pose with a NaN, on the arm's heartbeat topic.
+    let strings = peer.node.publisher::<StringMsg>("/robot/limb/left/endpoint_pose", 8).expect("publisher");
+    let poses = peer.node.publisher::<PoseStamped>("/robot/limb/left/endpoint_pose", 8).expect("publisher");
+    let mut c = client(&d);
+    let rx = c.lines();
+    let mut seen = vec![];
+    let end = Instant::now() + Duration::from_secs(15);
+    let mut rejected = false;
+    while !rejected && Instant::now() < end {
+        let _ = strings.publish(StringMsg { data: "not a pose".into() });
+        let mut bad = PoseStamped::default();
+        bad.pose.position.x = f64::NAN;
+        let _ = poses.publish(bad);
+        rejected = wait_line(&rx, "rejected", Duration::from_millis(200), &mut seen).is_some();
+    }
+    assert!(rejected, "{seen:?}");
+    // Nothing it rejected counts as state: the arm has none, and the machine still works.
+    c.line("truePose");
+    assert!(
+        wait_line(&rx, "has no state on /robot/limb/left/endpoint_pose", Duration::from_secs(5), &mut seen).is_some()
+    );
+    c.line("20 22 + print");
+    assert!(wait_line(&rx, "42", Duration::from_secs(5), &mut seen).is_some(), "{seen:?}");
+}
