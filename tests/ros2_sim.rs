@@ -251,3 +251,52 @@ fn a_message_of_the_wrong_type_on_a_robot_topic_is_rejected_with_a_logged_error(
     c.line("20 22 + print");
     assert!(wait_line(&rx, "42", Duration::from_secs(5), &mut seen).is_some(), "{seen:?}");
 }
+
+/// robots.md §9.4 on `pr2_base`, then the torso (§10 test 72), each machine printing what it
+/// measured with a label.
+const PR2: &str = r#"1.0 0.0 0.0 moveBase waitUntilAtCurrentPosition
+"1.0 0.0 0.75 lookAt waitUntilHeadAtTarget" "pr2_head" sendProgram
+"assumeBeeHome waitUntilAtCurrentPosition 0.05 setGridSize zDown waitUntilAtCurrentPosition" "pr2_left_arm" sendProgram
+"assumeBeeHome waitUntilAtCurrentPosition 0.05 setGridSize zDown waitUntilAtCurrentPosition" "pr2_right_arm" sendProgram
+"pr2_head" waitUntilMachineIdle "pr2_left_arm" waitUntilMachineIdle "pr2_right_arm" waitUntilMachineIdle
+"0.1 torsoSetTarget waitUntilTorsoAtCurrentPosition" "pr2_torso" sendProgram "pr2_torso" waitUntilMachineIdle
+1.5 waitForSeconds
+"base " truePose eePosePX 4 toFixed + " " + truePose eePosePY 4 toFixed + print
+"\"head \" headPan 4 toFixed + \" \" + headTilt 4 toFixed + print" "pr2_head" sendProgram "pr2_head" waitUntilMachineIdle
+"\"torso \" trueTorsoPosition 4 toFixed + print" "pr2_torso" sendProgram "pr2_torso" waitUntilMachineIdle
+"\"left \" truePose eePosePZ 4 toFixed + print" "pr2_left_arm" sendProgram "pr2_left_arm" waitUntilMachineIdle
+"\"right \" truePose eePosePZ 4 toFixed + print" "pr2_right_arm" sendProgram "pr2_right_arm" waitUntilMachineIdle
+"#;
+
+/// The labelled figures a PR2 run printed.
+fn labelled(lines: &[String]) -> std::collections::BTreeMap<String, Vec<f64>> {
+    lines
+        .iter()
+        .filter_map(|l| {
+            let (label, rest) = l.split_once(' ')?;
+            Some((label.to_string(), numbers(rest)))
+        })
+        .collect()
+}
+
+#[test]
+fn the_pr2_drives_its_base_head_arms_and_torso_over_dds_as_in_process() {
+    let domain = test_domain().to_string();
+    let _sim = sim("pr2", &domain, false);
+    let (ok, remote, err) = run(&["--robot", "pr2", "--backend", "ros2", "--domain", &domain], PR2);
+    assert!(ok, "{remote:?}\n{err}");
+    let (ok, local, err) = run(&["--robot", "pr2", "--fast"], PR2);
+    assert!(ok, "{local:?}\n{err}");
+    let (r, l) = (labelled(&remote), labelled(&local));
+    eprintln!("over DDS {r:?}\nin process {l:?}");
+    for key in ["base", "head", "torso", "left", "right"] {
+        assert!(r.contains_key(key) && l.contains_key(key), "{key}: {remote:?} / {local:?}");
+    }
+    // The base stops within the P controller's 5 mm of (1, 0).
+    assert!((r["base"][0] - 1.0).abs() <= 5e-3 && r["base"][1].abs() <= 5e-3, "{:?}", r["base"]);
+    for (key, tol) in [("head", 0.01), ("torso", 0.005), ("left", 2e-3), ("right", 2e-3)] {
+        for (a, b) in r[key].iter().zip(&l[key]) {
+            assert!((a - b).abs() <= tol, "{key}: {:?} over DDS, {:?} in process", r[key], l[key]);
+        }
+    }
+}

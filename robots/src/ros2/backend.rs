@@ -1,11 +1,12 @@
 //! The capability bundles of ros2 configs: each capability of a `Ros2Part`, behind the same
 //! limiter chain as the simulator's (§5.1), so no command reaches a topic unchecked.
 
-use super::client::{Ros2Link, Ros2Part};
+use super::client::Ros2Link;
 use super::participant::{RosNode, RosResult};
 use crate::capability::{
-    Arm, Camera, Capability, EStop, EeLimits, EndEffector, Flight, Gripper, Head, LimitedArm, LimitedEndEffector,
-    LimitedFlight, LimitedGripper, LimitedHead, RangeSensor, RobotHandles,
+    Arm, Camera, Capability, EStop, EeLimits, EndEffector, Flight, Gripper, Head, LimitedArm, LimitedBase,
+    LimitedEndEffector, LimitedFlight, LimitedGripper, LimitedHead, LimitedTorso, MobileBase, RangeSensor,
+    RobotHandles, Torso,
 };
 use crate::config::{Kind, RobotConfig};
 use std::sync::Arc;
@@ -16,7 +17,7 @@ pub fn build(node: &RosNode, cfg: &RobotConfig, estop: &Arc<EStop>) -> RosResult
     let name = cfg.name().to_string();
     let c = &cfg.config;
     let has = |k| cfg.has(k);
-    let arm: Option<Arc<dyn Arm>> = (has(Capability::Arm) && cfg.kind == Kind::Baxter).then(|| {
+    let arm: Option<Arc<dyn Arm>> = has(Capability::Arm).then(|| {
         let limits = Arm::joint_limits(&part);
         Arc::new(LimitedArm::new(Arc::new(part.clone()), limits, cfg.fence(), estop.clone(), &name)) as Arc<dyn Arm>
     });
@@ -50,15 +51,17 @@ pub fn build(node: &RosNode, cfg: &RobotConfig, estop: &Arc<EStop>) -> RosResult
         }),
         range: has(Capability::Range).then(|| Arc::new(part.clone()) as Arc<dyn RangeSensor>),
         camera: has(Capability::Camera).then(|| Arc::new(part.clone()) as Arc<dyn Camera>),
-        head: (has(Capability::Head) && cfg.kind == Kind::Baxter)
+        head: has(Capability::Head)
             .then(|| Arc::new(LimitedHead { inner: Arc::new(part.clone()), estop: estop.clone() }) as Arc<dyn Head>),
-        base: None,
-        torso: None,
+        base: has(Capability::Base).then(|| {
+            Arc::new(LimitedBase { inner: Arc::new(part.clone()), estop: estop.clone() }) as Arc<dyn MobileBase>
+        }),
+        torso: has(Capability::Torso)
+            .then(|| Arc::new(LimitedTorso { inner: Arc::new(part.clone()), estop: estop.clone() }) as Arc<dyn Torso>),
         gait: None,
         flight,
         sim: None,
         estop: estop.clone(),
     };
-    let _: &Ros2Part = &part;
     Ok((link, handles))
 }

@@ -4,23 +4,24 @@
 //! state topics, updates the movement tracker, watches the heartbeat for stale state, streams
 //! the setpoint toward the target and publishes the commands the words queued.
 //!
-//! Built: end effector (Baxter arm, pidrone, ardrone), Baxter's joints, gripper, range, head
-//! and camera, and drone flight. The PR2 parts and the Aibo have no ROS 2 backend yet: such a
-//! config fails at start with the config's name.
+//! Built: end effector (Baxter and PR2 arms, the PR2 base, pidrone, ardrone), arm joints,
+//! gripper, range, head, camera, the PR2 base's twists and torso, and drone flight. The Aibo has
+//! no ROS 2 backend yet: an aibo ros2 config fails at start with the config's name.
 
 use super::msgs::{
-    Bool, Empty, Float64, Header, Image, JointState as JointMsg, Pose as PoseMsg, PoseStamped, Range as RangeMsg,
-    StringMsg, Time,
+    Bool, Empty, Float64, Header, Image, JointState as JointMsg, Odometry, Pose as PoseMsg, PoseStamped,
+    Range as RangeMsg, StringMsg, Time, Twist as TwistMsg, Vector3,
 };
 use super::participant::{RosNode, RosResult};
 use crate::capability::{
     step_setpoint, Arm, Camera, CameraModel, ControlMode, Dof, EndEffector, Flight, FlightState, Frame, Gripper,
-    GripperState, Head, HeadState, JointState, MovementState, MovementThresholds, MovementTracker, Pose, RangeReading,
-    RangeSensor, RobotError, SpeedLimits, Stamped,
+    GripperState, Head, HeadState, JointState, MobileBase, MovementState, MovementThresholds, MovementTracker, Pose,
+    RangeReading, RangeSensor, RobotError, SpeedLimits, Stamped, Torso, Twist,
 };
-use crate::config::{Kind, RobotConfig};
+use crate::config::{Kind, Pr2Part, RobotConfig};
 use crate::kinematics::{isometry_from_pose, solve_from_seeds, Chain, IkParams};
 use ros2_client::{Publisher, Subscription};
+use std::collections::HashMap;
 use std::collections::VecDeque;
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Instant;
@@ -31,10 +32,14 @@ enum Command {
     Gripper(f64),
     GripperForce(f64),
     SpeedRatio(f64),
+    /// Pan, the PR2's tilt, and the speed (fraction of the maximum).
     Head {
         pan: f64,
+        tilt: Option<f64>,
         speed: f64,
     },
+    Torso(f64),
+    Twist(Twist),
     Nod,
     /// pidrone `set_mode`.
     Mode(&'static str),
@@ -65,6 +70,19 @@ struct LinkState {
     /// When the setpoint was last published (machine time).
     last_command: f64,
     last_pump: Option<f64>,
+    /// Every joint `joint_states` reported, by name (PR2 parts share one topic).
+    joint_map: HashMap<String, f64>,
+    /// A PR2 arm: its side; its chain depends on the torso lift, and its true pose is FK.
+    pr2_arm: Option<crate::Side>,
+    /// The joints whose message is this config's heartbeat (PR2 head, torso, arms).
+    own_joints: Vec<String>,
+    // Base: a twist sent by a word runs until the time given; the pose controller rests then.
+    twist: Option<(Twist, f64)>,
+    twist_timeout: f64,
+    max_twist: (f64, f64),
+    // Torso.
+    torso_limits: (f64, f64),
+    torso_target: Option<f64>,
     // Arm.
     chain: Option<Chain>,
     neutral: Vec<f64>,
@@ -77,9 +95,14 @@ struct LinkState {
     // Range.
     range: Option<(Instant, f64, RangeReading)>,
     out_of_range_value: f64,
-    // Head (Baxter: pan only).
+    // Head: Baxter pans; the PR2 pans and tilts.
     head_pan: Option<f64>,
+    head_tilt: Option<f64>,
     head_target: f64,
+    head_tilt_target: f64,
+    head_limits: ((f64, f64), Option<(f64, f64)>),
+    /// Percent of the gripper per unit of its topics (1, or 100 / max opening in metres).
+    gripper_scale: f64,
     nod_until: Option<Instant>,
     // Flight: the last state heard, and the state a command left behind (an echo of that
     // state from before the robot obeyed is ignored for a moment, so `armMotors takeoff`
@@ -141,6 +164,66 @@ impl LinkState {
         }
     }
 
+    /// A heartbeat, with the true pose when the topic carries one.
+    fn beat(&mut self, pose: Option<Pose>, now: f64) {
+        self.last_beat = Some(Instant::now());
+        let Some(pose) = pose else { return };
+        let first = self.truth.is_none();
+        self.truth = Some(Stamped { stamp: now, value: pose });
+        if first {
+            // Until the robot has spoken, the target is where it is.
+            self.target = pose;
+            self.setpoint = Some(pose);
+            self.tracker = MovementTracker::new(pose, now, self.tracker.thresholds);
+        }
+        if self.zero_g {
+            self.target = pose;
+            self.setpoint = Some(pose);
+        }
+        let target = self.target;
+        self.tracker.update(&pose, &target, now);
+    }
+
+    /// `joint_states` named `names`: the arm's joints, the head's, the torso's; a PR2 arm's true
+    /// pose is the FK of its joints at the torso's lift.
+    fn joints_changed(&mut self, names: &[String], now: f64) {
+        let get = |n: &str| self.joint_map.get(n).copied();
+        if let Some(i) = ["head_pan", PR2_HEAD_JOINTS[0]].iter().find_map(|n| get(n)) {
+            self.head_pan = Some(i);
+        }
+        self.head_tilt = get(PR2_HEAD_JOINTS[1]);
+        if let Some(side) = self.pr2_arm {
+            let lift = get(PR2_TORSO_JOINT).unwrap_or(crate::pr2::START_LIFT);
+            let mut chain = crate::pr2::arm_chain(side, lift);
+            if let Some(old) = &self.chain {
+                for (j, o) in chain.joints.iter_mut().zip(&old.joints) {
+                    j.limits = o.limits;
+                }
+            }
+            self.chain = Some(chain);
+        }
+        let Some(chain) = &self.chain else {
+            if !self.own_joints.is_empty() && self.own_joints.iter().any(|o| names.contains(o)) {
+                self.beat(None, now);
+            }
+            return;
+        };
+        let arm: Vec<String> = chain.joint_names().iter().map(|n| n.to_string()).collect();
+        let positions: Option<Vec<f64>> = arm.iter().map(|n| get(n)).collect();
+        let Some(positions) = positions else { return };
+        if !arm.iter().any(|n| names.contains(n)) {
+            return;
+        }
+        if self.joint_target.is_empty() {
+            self.joint_target = positions.clone();
+        }
+        let fk = self.pr2_arm.and_then(|_| chain.forward(&positions).ok());
+        self.joints = Some(Stamped { stamp: now, value: JointState { names: arm, positions } });
+        if self.pr2_arm.is_some() {
+            self.beat(fk, now);
+        }
+    }
+
     /// Target := true pose, setpoint with it (§5.2 hold, §5.3 stop).
     fn hold(&mut self) {
         if let Some(t) = &self.truth {
@@ -164,8 +247,9 @@ pub struct Ros2Part {
 pub struct Ros2Link {
     state: Arc<Mutex<LinkState>>,
     kind: Kind,
-    // State topics.
-    pose: Subscription<PoseStamped>,
+    // State topics: the heartbeat is a pose, odometry, or the config's joints on joint_states.
+    pose: Option<Subscription<PoseStamped>>,
+    odom: Option<Subscription<Odometry>>,
     joint_states: Option<Subscription<JointMsg>>,
     gripper_state: Option<Subscription<JointMsg>>,
     range: Option<Subscription<RangeMsg>>,
@@ -182,6 +266,8 @@ pub struct Ros2Link {
     head_nod: Option<Publisher<Bool>>,
     mode: Option<Publisher<StringMsg>>,
     pulses: Vec<(&'static str, Publisher<Empty>)>,
+    cmd_vel: Option<Publisher<TwistMsg>>,
+    torso_command: Option<Publisher<JointMsg>>,
 }
 
 fn lock(s: &Mutex<LinkState>) -> Result<MutexGuard<'_, LinkState>, RobotError> {
@@ -190,8 +276,13 @@ fn lock(s: &Mutex<LinkState>) -> Result<MutexGuard<'_, LinkState>, RobotError> {
 
 /// The capabilities a ros2 config of this kind gets.
 pub fn supported(kind: Kind) -> bool {
-    matches!(kind, Kind::Baxter | Kind::Pidrone | Kind::Ardrone)
+    kind != Kind::Aibo
 }
+
+/// The PR2 head's joints.
+pub const PR2_HEAD_JOINTS: [&str; 2] = ["head_pan_joint", "head_tilt_joint"];
+/// The PR2 torso's joint.
+pub const PR2_TORSO_JOINT: &str = "torso_lift_joint";
 
 impl Ros2Link {
     /// The link of `cfg` on `node`: every topic of its kind in §8.4, by the config's names.
@@ -211,7 +302,19 @@ impl Ros2Link {
         };
         let has = |cap| cfg.has(cap);
         use crate::capability::Capability as C;
-        let heartbeat_key = if cfg.kind == Kind::Baxter { "endpoint_pose" } else { "pose" };
+        let baxter = cfg.kind == Kind::Baxter;
+        let drone = matches!(cfg.kind, Kind::Pidrone | Kind::Ardrone);
+        let part = if cfg.kind == Kind::Pr2 { cfg.part } else { None };
+        let pr2_base = part == Some(Pr2Part::Base);
+        let pr2_arm =
+            matches!(part, Some(Pr2Part::LeftArm | Pr2Part::RightArm)).then(|| cfg.side.unwrap_or(crate::Side::Left));
+        let on_joint_states = baxter || (cfg.kind == Kind::Pr2 && !pr2_base);
+        let heartbeat_key = match (cfg.kind, part) {
+            (Kind::Baxter, _) => "endpoint_pose",
+            (Kind::Pr2, Some(Pr2Part::Base)) => "odom",
+            (Kind::Pr2, _) => "joint_states",
+            _ => "pose",
+        };
         let heartbeat_topic = topic(heartbeat_key)?;
         let sub_if = |on: bool, key: &str| -> RosResult<Option<String>> {
             if on {
@@ -220,21 +323,22 @@ impl Ros2Link {
                 Ok(None)
             }
         };
-        let baxter = cfg.kind == Kind::Baxter;
-        let drone = matches!(cfg.kind, Kind::Pidrone | Kind::Ardrone);
         let home = crate::sim::home(c);
         let ee = c.end_effector.clone().unwrap_or_default();
-        let (lin, ang) = if baxter { (0.5, 1.5) } else { (1.0, 2.0) };
+        let (lin, ang) = match (cfg.kind, part) {
+            (Kind::Baxter, _) => (0.5, 1.5),
+            (Kind::Pr2, Some(Pr2Part::Base)) => (0.6, 1.0),
+            (Kind::Pr2, _) => (0.4, 1.5),
+            (Kind::Ardrone, _) => (1.0, 1.5),
+            _ => (0.3, 1.0),
+        };
         let speed = SpeedLimits {
             max_speed: ee.max_speed.unwrap_or(lin),
             max_angular_speed: ee.max_angular_speed.unwrap_or(ang),
             ratio: ee.speed_ratio.unwrap_or(0.5),
         };
         let thresholds: MovementThresholds = crate::sim::thresholds(c);
-        let (chain, neutral) = if baxter && has(C::Arm) {
-            let side = cfg.side.unwrap_or(crate::Side::Left);
-            let hand_to_ee = ee.hand_to_ee.unwrap_or(crate::baxter::DEFAULT_HAND_TO_EE);
-            let mut chain = crate::baxter::ee_chain(side, hand_to_ee);
+        let tighten = |mut chain: Chain| {
             if let Some(j) = &c.joints {
                 for joint in &mut chain.joints {
                     if let Some([lo, hi]) = j.get(&joint.name) {
@@ -242,10 +346,39 @@ impl Ros2Link {
                     }
                 }
             }
-            (Some(chain), crate::baxter::NEUTRAL.to_vec())
+            chain
+        };
+        let (chain, neutral) = if baxter && has(C::Arm) {
+            let side = cfg.side.unwrap_or(crate::Side::Left);
+            let hand_to_ee = ee.hand_to_ee.unwrap_or(crate::baxter::DEFAULT_HAND_TO_EE);
+            (Some(tighten(crate::baxter::ee_chain(side, hand_to_ee))), crate::baxter::NEUTRAL.to_vec())
+        } else if let Some(side) = pr2_arm {
+            (Some(tighten(crate::pr2::arm_chain(side, crate::pr2::START_LIFT))), crate::pr2::NEUTRAL.to_vec())
         } else {
             (None, vec![])
         };
+        let own_joints: Vec<String> = match part {
+            Some(Pr2Part::Head) => PR2_HEAD_JOINTS.iter().map(|s| s.to_string()).collect(),
+            Some(Pr2Part::Torso) => vec![PR2_TORSO_JOINT.to_string()],
+            Some(Pr2Part::LeftArm | Pr2Part::RightArm) => {
+                chain.as_ref().map(|c| c.joint_names().iter().map(|n| n.to_string()).collect()).unwrap_or_default()
+            }
+            _ => vec![],
+        };
+        let head_cfg = c.head.clone().unwrap_or_default();
+        let head_limits = if part == Some(Pr2Part::Head) {
+            (
+                head_cfg.pan.map(|[a, b]| (a, b)).unwrap_or((-2.7, 2.7)),
+                Some(head_cfg.tilt.map(|[a, b]| (a, b)).unwrap_or((-0.37, 1.29))),
+            )
+        } else {
+            (head_cfg.pan.map(|[a, b]| (a, b)).unwrap_or(crate::baxter::HEAD_PAN_LIMITS), None)
+        };
+        let torso_limits =
+            c.torso.as_ref().and_then(|t| t.range).map(|[a, b]| (a, b)).unwrap_or(crate::pr2::TORSO_LIFT_RANGE);
+        let g = c.gripper.clone().unwrap_or_default();
+        let gripper_scale =
+            if g.native_unit.as_deref() == Some("metres") { 100.0 / g.max_opening_m.unwrap_or(0.086) } else { 1.0 };
         let camera = if has(C::Camera) {
             c.camera.clone().map(|k| CameraState {
                 name: format!("{}_camera", cfg.name()),
@@ -274,7 +407,13 @@ impl Ros2Link {
             last_beat: None,
             stale: false,
             started: Instant::now(),
-            dof: if drone { Dof::Flying } else { Dof::Full },
+            dof: if drone {
+                Dof::Flying
+            } else if pr2_base {
+                Dof::Planar
+            } else {
+                Dof::Full
+            },
             target: home,
             setpoint: None,
             truth: None,
@@ -284,6 +423,14 @@ impl Ros2Link {
             commands: true,
             last_command: f64::NEG_INFINITY,
             last_pump: None,
+            joint_map: HashMap::new(),
+            pr2_arm,
+            own_joints,
+            twist: None,
+            twist_timeout: c.base.as_ref().and_then(|b| b.twist_timeout_s).unwrap_or(0.5),
+            max_twist: (speed.max_speed, speed.max_angular_speed),
+            torso_limits,
+            torso_target: None,
             chain,
             neutral,
             joints: None,
@@ -294,7 +441,11 @@ impl Ros2Link {
             range: None,
             out_of_range_value: c.range.as_ref().and_then(|r| r.out_of_range_value).unwrap_or(65.535),
             head_pan: None,
+            head_tilt: None,
             head_target: 0.0,
+            head_tilt_target: 0.0,
+            head_limits,
+            gripper_scale,
             nod_until: None,
             flight: None,
             flight_left: None,
@@ -309,20 +460,25 @@ impl Ros2Link {
         let link = Ros2Link {
             state: state.clone(),
             kind: cfg.kind,
-            pose: node.subscription(&heartbeat_topic, false)?,
-            joint_states: opt(sub_if(baxter, "joint_states")?, |t| node.subscription(&t, false))?,
-            gripper_state: opt(sub_if(baxter && has(C::Gripper), "gripper_state")?, |t| node.subscription(&t, false))?,
+            pose: opt(sub_if(baxter || drone, heartbeat_key)?, |t| node.subscription(&t, false))?,
+            odom: opt(sub_if(pr2_base, "odom")?, |t| node.subscription(&t, false))?,
+            joint_states: opt(sub_if(on_joint_states, "joint_states")?, |t| node.subscription(&t, false))?,
+            gripper_state: opt(sub_if(has(C::Gripper), "gripper_state")?, |t| node.subscription(&t, false))?,
             range: opt(sub_if(has(C::Range), "range")?, |t| node.subscription(&t, false))?,
             flight_state: opt(sub_if(drone, "state")?, |t| node.subscription(&t, false))?,
             camera: opt(sub_if(has(C::Camera), "camera")?, |t| node.subscription(&t, false))?,
-            target_pose: opt(pub_if(cfg.kind != Kind::Ardrone, "target_pose")?, |t| node.publisher(&t, 1))?,
+            target_pose: opt(pub_if(baxter || pr2_arm.is_some() || cfg.kind == Kind::Pidrone, "target_pose")?, |t| {
+                node.publisher(&t, 1)
+            })?,
             target_plain: opt(pub_if(cfg.kind == Kind::Ardrone, "target_pose")?, |t| node.publisher(&t, 1))?,
-            joint_command: opt(pub_if(baxter && has(C::Arm), "joint_command")?, |t| node.publisher(&t, 1))?,
+            joint_command: opt(pub_if(has(C::Arm), "joint_command")?, |t| node.publisher(&t, 1))?,
             speed_ratio: opt(pub_if(baxter, "speed_ratio")?, |t| node.publisher(&t, 1))?,
-            gripper_command: opt(pub_if(baxter && has(C::Gripper), "gripper_command")?, |t| node.publisher(&t, 1))?,
+            gripper_command: opt(pub_if(has(C::Gripper), "gripper_command")?, |t| node.publisher(&t, 1))?,
             gripper_force: opt(pub_if(baxter && has(C::Gripper), "gripper_force")?, |t| node.publisher(&t, 1))?,
-            head_command: opt(pub_if(baxter && has(C::Head), "head_command")?, |t| node.publisher(&t, 1))?,
+            head_command: opt(pub_if(has(C::Head), "head_command")?, |t| node.publisher(&t, 1))?,
             head_nod: opt(pub_if(baxter && has(C::Head), "head_nod")?, |t| node.publisher(&t, 1))?,
+            cmd_vel: opt(pub_if(pr2_base, "cmd_vel")?, |t| node.publisher(&t, 1))?,
+            torso_command: opt(pub_if(part == Some(Pr2Part::Torso), "torso_command")?, |t| node.publisher(&t, 1))?,
             mode: opt(pub_if(cfg.kind == Kind::Pidrone, "mode")?, |t| node.publisher(&t, 1))?,
             pulses: {
                 let keys: &[&'static str] = match cfg.kind {
@@ -346,52 +502,43 @@ impl Ros2Link {
         let Ok(mut s) = self.state.lock() else { return vec![] };
         let s = &mut *s;
         let mut rejected = vec![];
-        // The heartbeat: the true pose.
-        let (poses, bad) = super::drain(&self.pose, &s.heartbeat_topic);
-        rejected.extend(bad);
-        for p in poses {
-            match p.pose.to_isometry() {
-                Ok(pose) => {
-                    let first = s.truth.is_none();
-                    s.truth = Some(Stamped { stamp: now, value: pose });
-                    s.last_beat = Some(Instant::now());
-                    if first {
-                        // Until the robot has spoken, the target is where it is.
-                        s.target = pose;
-                        s.setpoint = Some(pose);
-                        s.tracker = MovementTracker::new(pose, now, s.tracker.thresholds);
-                    }
-                    if s.zero_g {
-                        s.target = pose;
-                        s.setpoint = Some(pose);
-                    }
-                    let target = s.target;
-                    s.tracker.update(&pose, &target, now);
+        // The heartbeat: the true pose, or (PR2 head, torso) this config's joints.
+        if let Some(sub) = &self.pose {
+            let (poses, bad) = super::drain(sub, &s.heartbeat_topic);
+            rejected.extend(bad);
+            for p in poses {
+                match p.pose.to_isometry() {
+                    Ok(pose) => s.beat(Some(pose), now),
+                    Err(e) => rejected.push(format!("rejected a pose on {}: {e}", s.heartbeat_topic)),
                 }
-                Err(e) => rejected.push(format!("rejected a pose on {}: {e}", s.heartbeat_topic)),
+            }
+        }
+        if let Some(sub) = &self.odom {
+            let (msgs, bad) = super::drain(sub, &s.heartbeat_topic);
+            rejected.extend(bad);
+            for m in msgs {
+                match m.pose.pose.to_isometry() {
+                    Ok(pose) => s.beat(Some(pose), now),
+                    Err(e) => rejected.push(format!("rejected odometry on {}: {e}", s.heartbeat_topic)),
+                }
             }
         }
         if let Some(sub) = &self.joint_states {
             let (msgs, bad) = super::drain(sub, "joint_states");
             rejected.extend(bad);
             for m in msgs {
-                if let Some(chain) = &s.chain {
-                    let names = chain.joint_names();
-                    let positions: Vec<f64> = names
-                        .iter()
-                        .filter_map(|n| m.name.iter().position(|x| x == n).and_then(|i| m.position.get(i).copied()))
-                        .collect();
-                    if positions.len() == names.len() {
-                        if s.joint_target.is_empty() {
-                            s.joint_target = positions.clone();
-                        }
-                        let names = names.iter().map(|n| n.to_string()).collect();
-                        s.joints = Some(Stamped { stamp: now, value: JointState { names, positions } });
-                    }
+                if m.name.len() != m.position.len() || m.position.iter().any(|p| !p.is_finite()) {
+                    rejected.push(format!(
+                        "rejected a joint state with {} names and {} positions",
+                        m.name.len(),
+                        m.position.len()
+                    ));
+                    continue;
                 }
-                if let Some(i) = m.name.iter().position(|n| n == "head_pan") {
-                    s.head_pan = m.position.get(i).copied();
+                for (n, p) in m.name.iter().zip(&m.position) {
+                    s.joint_map.insert(n.clone(), *p);
                 }
+                s.joints_changed(&m.name, now);
             }
         }
         if let Some(sub) = &self.gripper_state {
@@ -473,6 +620,13 @@ impl Ros2Link {
         }
         // A drone that is not flying (on the ground, taking off, landing) is flown by its own
         // controller: the target follows it, and no setpoint goes out.
+        // A word's twist drives the base until it runs out; the target follows the base.
+        if let Some((_, until)) = s.twist {
+            if now >= until {
+                s.twist = None;
+            }
+            s.hold();
+        }
         let grounded = s.dof == Dof::Flying && s.flight.is_some_and(|(_, f)| f != FlightState::Flying);
         if grounded {
             s.hold();
@@ -504,7 +658,7 @@ impl Ros2Link {
     /// A notice when the robot has not sent its state yet, else `None`.
     pub fn silent(&self) -> Option<String> {
         let s = self.state.lock().ok()?;
-        s.truth.is_none().then(|| format!("`{}`: no state on {} yet", s.config, s.heartbeat_topic))
+        s.last_beat.is_none().then(|| format!("`{}`: no state on {} yet", s.config, s.heartbeat_topic))
     }
 
     fn publish_setpoint(&self, s: &mut LinkState, now: f64) {
@@ -513,6 +667,17 @@ impl Ros2Link {
             return;
         }
         let Some(sp) = s.setpoint else { return };
+        if let Some(p) = &self.cmd_vel {
+            // §8.4: the base follows the setpoint through a P controller (gain 2 /s), unless a
+            // word's own twist is running.
+            let twist = match (s.twist, &s.truth) {
+                (Some((t, until)), _) if now < until => t,
+                (_, Some(truth)) => base_twist(&truth.value, &sp, s.max_twist),
+                _ => Twist::default(),
+            };
+            let _ = p.publish(twist_msg(twist));
+            return;
+        }
         let pose = PoseMsg::from_isometry(&sp);
         let header = Header { stamp: Time::from_seconds(now), frame_id: frame_of_config(self.kind).into() };
         if let Some(p) = &self.target_pose {
@@ -544,15 +709,30 @@ impl Ros2Link {
             Command::Gripper(v) => f(&self.gripper_command, v),
             Command::GripperForce(v) => f(&self.gripper_force, v),
             Command::SpeedRatio(v) => f(&self.speed_ratio, v),
-            Command::Head { pan, speed } => {
+            Command::Head { pan, tilt, speed } => {
                 if let Some(p) = &self.head_command {
+                    let (name, position) = match tilt {
+                        Some(t) => (PR2_HEAD_JOINTS.iter().map(|s| s.to_string()).collect(), vec![pan, t]),
+                        None => (vec!["head_pan".into()], vec![pan]),
+                    };
+                    let velocity = vec![speed; position.len()];
+                    let _ = p.publish(JointMsg { header: Header::default(), name, position, velocity, effort: vec![] });
+                }
+            }
+            Command::Torso(m) => {
+                if let Some(p) = &self.torso_command {
                     let _ = p.publish(JointMsg {
                         header: Header::default(),
-                        name: vec!["head_pan".into()],
-                        position: vec![pan],
-                        velocity: vec![speed],
+                        name: vec![PR2_TORSO_JOINT.into()],
+                        position: vec![m],
+                        velocity: vec![],
                         effort: vec![],
                     });
+                }
+            }
+            Command::Twist(t) => {
+                if let Some(p) = &self.cmd_vel {
+                    let _ = p.publish(twist_msg(t));
                 }
             }
             Command::Nod => {
@@ -572,6 +752,28 @@ impl Ros2Link {
             }
         }
     }
+}
+
+/// The P controller of §8.4: gain 2 /s on the setpoint's offset in the base frame, zero within
+/// 5 mm and 0.01 rad, clamped to the twist limits.
+fn base_twist(truth: &Pose, setpoint: &Pose, (max_v, max_w): (f64, f64)) -> Twist {
+    let e = truth.inverse() * setpoint;
+    let (dx, dy) = (e.translation.vector.x, e.translation.vector.y);
+    let yaw = e.rotation.euler_angles().2;
+    if dx.hypot(dy) < 0.005 && yaw.abs() < 0.01 {
+        return Twist::default();
+    }
+    let (mut vx, mut vy) = (2.0 * dx, 2.0 * dy);
+    let v = vx.hypot(vy);
+    if v > max_v && v > 0.0 {
+        vx *= max_v / v;
+        vy *= max_v / v;
+    }
+    Twist { vx, vy, wz: (2.0 * yaw).clamp(-max_w, max_w) }
+}
+
+fn twist_msg(t: Twist) -> TwistMsg {
+    TwistMsg { linear: Vector3 { x: t.vx, y: t.vy, z: 0.0 }, angular: Vector3 { x: 0.0, y: 0.0, z: t.wz } }
 }
 
 fn opt<T>(topic: Option<String>, make: impl FnOnce(String) -> RosResult<T>) -> RosResult<Option<T>> {
@@ -801,7 +1003,8 @@ impl Gripper for Ros2Part {
     fn command(&self, percent: f64) -> Result<(), RobotError> {
         self.with(|s| {
             s.gripper_last_command = Some(percent);
-            s.outbox.push(Command::Gripper(percent));
+            let native = percent / s.gripper_scale;
+            s.outbox.push(Command::Gripper(native));
             Ok(())
         })
     }
@@ -816,7 +1019,8 @@ impl Gripper for Ros2Part {
         self.with(|s| {
             let at = s.gripper.map(|g| g.0);
             s.fresh("gripper_state", at)?;
-            let (_, stamp, position, velocity) = s.gripper.ok_or_else(|| s.no_state())?;
+            let (_, stamp, native, velocity) = s.gripper.ok_or_else(|| s.no_state())?;
+            let position = native * s.gripper_scale;
             let moving = velocity.abs() > 1e-6;
             let closed = s.gripper_last_command.is_some_and(|c| c < 50.0);
             Ok(Stamped {
@@ -842,18 +1046,28 @@ impl RangeSensor for Ros2Part {
 
 impl Head for Ros2Part {
     fn pan_limits(&self) -> (f64, f64) {
-        crate::baxter::HEAD_PAN_LIMITS
+        self.with(|s| Ok(s.head_limits.0)).unwrap_or((0.0, 0.0))
     }
     fn tilt_limits(&self) -> Option<(f64, f64)> {
-        None
+        self.with(|s| Ok(s.head_limits.1)).ok().flatten()
     }
     fn pivot(&self) -> Result<[f64; 3], RobotError> {
-        Ok(crate::baxter::HEAD_PAN_AXIS)
-    }
-    fn set_target(&self, pan: f64, _tilt: f64, speed: f64) -> Result<(), RobotError> {
         self.with(|s| {
+            Ok(match s.head_limits.1 {
+                Some(_) => crate::pr2::head_pan_axis(
+                    s.joint_map.get(PR2_TORSO_JOINT).copied().unwrap_or(crate::pr2::START_LIFT),
+                ),
+                None => crate::baxter::HEAD_PAN_AXIS,
+            })
+        })
+    }
+    fn set_target(&self, pan: f64, tilt: f64, speed: f64) -> Result<(), RobotError> {
+        self.with(|s| {
+            s.heartbeat_fresh()?;
             s.head_target = pan;
-            s.outbox.push(Command::Head { pan, speed });
+            s.head_tilt_target = tilt;
+            let tilt = s.head_limits.1.map(|_| tilt);
+            s.outbox.push(Command::Head { pan, tilt, speed });
             Ok(())
         })
     }
@@ -862,7 +1076,13 @@ impl Head for Ros2Part {
             s.heartbeat_fresh()?;
             let pan = s.head_pan.ok_or_else(|| s.no_state())?;
             let nodding = s.nod_until.is_some_and(|t| Instant::now() < t);
-            Ok(HeadState { pan, tilt: 0.0, target_pan: s.head_target, target_tilt: 0.0, nodding })
+            Ok(HeadState {
+                pan,
+                tilt: s.head_tilt.unwrap_or(0.0),
+                target_pan: s.head_target,
+                target_tilt: s.head_tilt_target,
+                nodding,
+            })
         })
     }
     fn nod(&self) -> Result<(), RobotError> {
@@ -876,7 +1096,63 @@ impl Head for Ros2Part {
         self.with(|s| {
             if let Some(p) = s.head_pan {
                 s.head_target = p;
-                s.outbox.push(Command::Head { pan: p, speed: 0.0 });
+                s.head_tilt_target = s.head_tilt.unwrap_or(0.0);
+                let tilt = s.head_limits.1.map(|_| s.head_tilt_target);
+                s.outbox.push(Command::Head { pan: p, tilt, speed: 1.0 });
+            }
+            Ok(())
+        })
+    }
+}
+
+impl MobileBase for Ros2Part {
+    fn send_twist(&self, twist: Twist) -> Result<(), RobotError> {
+        self.with(|s| {
+            s.heartbeat_fresh()?;
+            let now = s.last_pump.unwrap_or(0.0);
+            s.twist = Some((twist, now + s.twist_timeout));
+            s.outbox.push(Command::Twist(twist));
+            Ok(())
+        })
+    }
+    fn stop(&self) -> Result<(), RobotError> {
+        self.with(|s| {
+            s.twist = None;
+            s.hold();
+            s.outbox.push(Command::Twist(Twist::default()));
+            Ok(())
+        })
+    }
+    fn twist_limits(&self) -> (f64, f64) {
+        self.with(|s| Ok(s.max_twist)).unwrap_or((0.0, 0.0))
+    }
+}
+
+impl Torso for Ros2Part {
+    fn limits(&self) -> (f64, f64) {
+        self.with(|s| Ok(s.torso_limits)).unwrap_or((0.0, 0.0))
+    }
+    fn set_target(&self, lift: f64) -> Result<(), RobotError> {
+        self.with(|s| {
+            s.heartbeat_fresh()?;
+            s.torso_target = Some(lift);
+            s.outbox.push(Command::Torso(lift));
+            Ok(())
+        })
+    }
+    /// (target, position).
+    fn state(&self) -> Result<(f64, f64), RobotError> {
+        self.with(|s| {
+            s.heartbeat_fresh()?;
+            let at = s.joint_map.get(PR2_TORSO_JOINT).copied().ok_or_else(|| s.no_state())?;
+            Ok((s.torso_target.unwrap_or(at), at))
+        })
+    }
+    fn hold(&self) -> Result<(), RobotError> {
+        self.with(|s| {
+            if let Some(at) = s.joint_map.get(PR2_TORSO_JOINT).copied() {
+                s.torso_target = Some(at);
+                s.outbox.push(Command::Torso(at));
             }
             Ok(())
         })

@@ -3,15 +3,15 @@
 //! joints, gripper, range, camera, flight state) and obeys what it publishes. `/back/estop`
 //! holds every robot; with test hooks, `/back_sim/control` freezes state, blocks or displaces.
 
-use super::client::supported;
+use super::client::{supported, PR2_HEAD_JOINTS, PR2_TORSO_JOINT};
 use super::machine_topics::ESTOP_TOPIC;
 use super::msgs::{
-    Bool, Empty, Float64, Header, Image, JointState as JointMsg, Pose as PoseMsg, PoseStamped, Range as RangeMsg,
-    StringMsg, Time,
+    Bool, Empty, Float64, Header, Image, JointState as JointMsg, Odometry, Pose as PoseMsg, PoseStamped,
+    PoseWithCovariance, Range as RangeMsg, StringMsg, Time, Twist as TwistMsg,
 };
 use super::participant::{RosNode, RosResult};
-use crate::capability::{Capability, ControlMode, EStop, RobotHandles};
-use crate::config::{Kind, RobotConfig};
+use crate::capability::{Capability, ControlMode, EStop, RobotHandles, Twist};
+use crate::config::{Kind, Pr2Part, RobotConfig};
 use crate::sim::{Scene, SimClock, SimWorld};
 use ros2_client::{Publisher, Subscription};
 use std::collections::HashSet;
@@ -26,7 +26,13 @@ struct Served {
     part: usize,
     kind: Kind,
     frame: &'static str,
-    pose: Publisher<PoseStamped>,
+    pose: Option<Publisher<PoseStamped>>,
+    odom: Option<Publisher<Odometry>>,
+    cmd_vel: Option<Subscription<TwistMsg>>,
+    torso_command: Option<Subscription<JointMsg>>,
+    /// Percent of the gripper per unit on its topics (1, or 100 / max opening in metres).
+    gripper_scale: f64,
+    part_kind: Option<Pr2Part>,
     joint_states: Option<Publisher<JointMsg>>,
     gripper_state: Option<Publisher<JointMsg>>,
     range: Option<(Publisher<RangeMsg>, f32, f32)>,
@@ -60,7 +66,7 @@ impl SimServer {
     pub fn new(node: RosNode, configs: &[RobotConfig], scene: Scene, test_hooks: bool) -> RosResult<SimServer> {
         if let Some(c) = configs.iter().find(|c| !supported(c.kind)) {
             return Err(format!(
-                "{}: `back sim` serves baxter, pidrone and ardrone configs; the ROS 2 topics of kind {} are not built yet",
+                "{}: `back sim` serves every kind but the aibo; the ROS 2 topics of kind {} are not built yet",
                 c.file,
                 c.kind.name()
             ));
@@ -185,7 +191,13 @@ impl Served {
         };
         let baxter = cfg.kind == Kind::Baxter;
         let drone = matches!(cfg.kind, Kind::Pidrone | Kind::Ardrone);
+        let part_kind = if cfg.kind == Kind::Pr2 { cfg.part } else { None };
+        let pr2_base = part_kind == Some(Pr2Part::Base);
+        let pr2_arm = matches!(part_kind, Some(Pr2Part::LeftArm | Pr2Part::RightArm));
         let has = |c| cfg.has(c);
+        let g = cfg.config.gripper.clone().unwrap_or_default();
+        let gripper_scale =
+            if g.native_unit.as_deref() == Some("metres") { 100.0 / g.max_opening_m.unwrap_or(0.086) } else { 1.0 };
         let pub_if = |on: bool, key: &str, _depth: usize| -> RosResult<Option<String>> {
             if on {
                 topic(key).map(Some)
@@ -206,31 +218,42 @@ impl Served {
             part,
             kind: cfg.kind,
             frame: if baxter { "base" } else { "odom" },
-            pose: node.publisher(&topic(if baxter { "endpoint_pose" } else { "pose" })?, 1)?,
-            joint_states: pub_if(baxter, "joint_states", 1)?.map(|t| node.publisher(&t, 1)).transpose()?,
-            gripper_state: pub_if(baxter && has(Capability::Gripper), "gripper_state", 1)?
+            pose: pub_if(baxter || drone, if baxter { "endpoint_pose" } else { "pose" }, 1)?
+                .map(|t| node.publisher(&t, 1))
+                .transpose()?,
+            odom: pub_if(pr2_base, "odom", 1)?.map(|t| node.publisher(&t, 1)).transpose()?,
+            cmd_vel: pub_if(pr2_base, "cmd_vel", 1)?.map(|t| node.subscription(&t, true)).transpose()?,
+            torso_command: pub_if(part_kind == Some(Pr2Part::Torso), "torso_command", 1)?
+                .map(|t| node.subscription(&t, true))
+                .transpose()?,
+            gripper_scale,
+            part_kind,
+            joint_states: pub_if(baxter || (cfg.kind == Kind::Pr2 && !pr2_base), "joint_states", 1)?
+                .map(|t| node.publisher(&t, 8))
+                .transpose()?,
+            gripper_state: pub_if(has(Capability::Gripper), "gripper_state", 1)?
                 .map(|t| node.publisher(&t, 1))
                 .transpose()?,
             range,
             camera: pub_if(has(Capability::Camera), "camera", 1)?.map(|t| node.publisher(&t, 2)).transpose()?,
             flight_state: pub_if(drone, "state", 1)?.map(|t| node.publisher(&t, 1)).transpose()?,
-            target_pose: pub_if(cfg.kind != Kind::Ardrone, "target_pose", 1)?
+            target_pose: pub_if(baxter || pr2_arm || cfg.kind == Kind::Pidrone, "target_pose", 1)?
                 .map(|t| node.subscription(&t, true))
                 .transpose()?,
             target_plain: pub_if(cfg.kind == Kind::Ardrone, "target_pose", 1)?
                 .map(|t| node.subscription(&t, true))
                 .transpose()?,
-            joint_command: pub_if(baxter && has(Capability::Arm), "joint_command", 1)?
+            joint_command: pub_if(has(Capability::Arm), "joint_command", 1)?
                 .map(|t| node.subscription(&t, true))
                 .transpose()?,
             speed_ratio: pub_if(baxter, "speed_ratio", 1)?.map(|t| node.subscription(&t, true)).transpose()?,
-            gripper_command: pub_if(baxter && has(Capability::Gripper), "gripper_command", 1)?
+            gripper_command: pub_if(has(Capability::Gripper), "gripper_command", 1)?
                 .map(|t| node.subscription(&t, true))
                 .transpose()?,
             gripper_force: pub_if(baxter && has(Capability::Gripper), "gripper_force", 1)?
                 .map(|t| node.subscription(&t, true))
                 .transpose()?,
-            head_command: pub_if(baxter && has(Capability::Head), "head_command", 1)?
+            head_command: pub_if(has(Capability::Head), "head_command", 1)?
                 .map(|t| node.subscription(&t, true))
                 .transpose()?,
             head_nod: pub_if(baxter && has(Capability::Head), "head_nod", 1)?
@@ -303,7 +326,7 @@ impl Served {
         }
         if let (Some(g), Some(sub)) = (&h.gripper, &self.gripper_command) {
             if let Some(m) = super::drain(sub, "gripper_command").0.last() {
-                note(&mut log, &name, g.command(m.data), "gripper_command");
+                note(&mut log, &name, g.command(m.data * self.gripper_scale), "gripper_command");
             }
         }
         if let (Some(g), Some(sub)) = (&h.gripper, &self.gripper_force) {
@@ -313,16 +336,33 @@ impl Served {
         }
         if let (Some(head), Some(sub)) = (&h.head, &self.head_command) {
             if let Some(m) = super::drain(sub, "head_command").0.last() {
-                let pan = m.name.iter().position(|n| n == "head_pan").and_then(|i| m.position.get(i).copied());
+                let joint = |n: &str| m.name.iter().position(|x| x == n).and_then(|i| m.position.get(i).copied());
+                let pan = joint("head_pan").or_else(|| joint(PR2_HEAD_JOINTS[0]));
+                let tilt = joint(PR2_HEAD_JOINTS[1]).unwrap_or(0.0);
                 let speed = m.velocity.first().copied().filter(|v| *v > 0.0).unwrap_or(1.0);
                 if let Some(pan) = pan {
-                    note(&mut log, &name, head.set_target(pan, 0.0, speed), "head_command");
+                    note(&mut log, &name, head.set_target(pan, tilt, speed), "head_command");
                 }
             }
         }
         if let (Some(head), Some(sub)) = (&h.head, &self.head_nod) {
             if super::drain(sub, "head_nod").0.iter().any(|b| b.data) {
                 note(&mut log, &name, head.nod(), "head_nod");
+            }
+        }
+        if let (Some(b), Some(sub)) = (&h.base, &self.cmd_vel) {
+            if let Some(m) = super::drain(sub, "cmd_vel").0.last() {
+                let t = Twist { vx: m.linear.x, vy: m.linear.y, wz: m.angular.z };
+                let r = if t == Twist::default() { b.stop() } else { b.send_twist(t) };
+                note(&mut log, &name, r, "cmd_vel");
+            }
+        }
+        if let (Some(t), Some(sub)) = (&h.torso, &self.torso_command) {
+            if let Some(m) = super::drain(sub, "torso_command").0.last() {
+                match m.name.iter().position(|n| n == PR2_TORSO_JOINT).and_then(|i| m.position.get(i)) {
+                    Some(lift) => note(&mut log, &name, t.set_target(*lift), "torso_command"),
+                    None => log.push(format!("`{name}` torso_command: no {PR2_TORSO_JOINT}")),
+                }
             }
         }
         if let (Some(f), Some(sub)) = (&h.flight, &self.mode) {
@@ -362,33 +402,55 @@ impl Served {
     fn publish(&mut self, now: f64, node: &RosNode) {
         let h = &self.handles;
         let header = |frame: &str| Header { stamp: Time::from_seconds(now), frame_id: frame.to_string() };
-        if let Some(ee) = &h.end_effector {
+        if let (Some(ee), Some(publisher)) = (&h.end_effector, &self.pose) {
             if let Ok(p) = ee.true_pose() {
-                let _ = self
-                    .pose
-                    .publish(PoseStamped { header: header(self.frame), pose: PoseMsg::from_isometry(&p.value) });
+                let pose = PoseMsg::from_isometry(&p.value);
+                let _ = publisher.publish(PoseStamped { header: header(self.frame), pose });
             }
         }
-        if let (Some(p), Some(arm)) = (&self.joint_states, &h.arm) {
-            if let Ok(j) = arm.joint_state() {
-                let mut name = j.value.names.clone();
-                let mut position = j.value.positions.clone();
-                if let Some(Ok(head)) = h.head.as_ref().map(|h| h.state()) {
+        if let (Some(ee), Some(publisher)) = (&h.end_effector, &self.odom) {
+            if let Ok(p) = ee.true_pose() {
+                let _ = publisher.publish(Odometry {
+                    header: header("odom"),
+                    child_frame_id: "base_footprint".into(),
+                    pose: PoseWithCovariance { pose: PoseMsg::from_isometry(&p.value), ..Default::default() },
+                    twist: Default::default(),
+                });
+            }
+        }
+        if let Some(p) = &self.joint_states {
+            let mut name = vec![];
+            let mut position = vec![];
+            if let Some(Ok(j)) = h.arm.as_ref().map(|a| a.joint_state()) {
+                name.extend(j.value.names.clone());
+                position.extend(j.value.positions.clone());
+            }
+            if let Some(Ok(head)) = h.head.as_ref().map(|h| h.state()) {
+                if self.part_kind == Some(Pr2Part::Head) {
+                    name.extend(PR2_HEAD_JOINTS.iter().map(|s| s.to_string()));
+                    position.extend([head.pan, head.tilt]);
+                } else {
                     name.push("head_pan".into());
                     position.push(head.pan);
                 }
+            }
+            if let Some(Ok((_, at))) = h.torso.as_ref().map(|t| t.state()) {
+                name.push(PR2_TORSO_JOINT.into());
+                position.push(at);
+            }
+            if !name.is_empty() {
                 let _ = p.publish(JointMsg { header: header(""), name, position, velocity: vec![], effort: vec![] });
             }
         }
         if let (Some(p), Some(g)) = (&self.gripper_state, &h.gripper) {
             if let Ok(s) = g.state() {
-                let pos = s.value.position;
+                let pos = s.value.position / self.gripper_scale;
                 // Percent per second while the fingers move (never exactly 0 then: the client
                 // reads "moving" from it).
                 let velocity = if s.value.moving {
                     let v = self.last_gripper.map_or(0.0, |last| (pos - last) / crate::sim::DT);
                     if v == 0.0 {
-                        1e-3
+                        1e-6
                     } else {
                         v
                     }
