@@ -300,3 +300,42 @@ fn the_pr2_drives_its_base_head_arms_and_torso_over_dds_as_in_process() {
         }
     }
 }
+
+#[test]
+fn the_aibo_walks_turns_and_sends_its_joints_over_dds() {
+    let domain = test_domain();
+    let d = domain.to_string();
+    let _sim = sim("aibo", &d, false);
+    let peer = Peer::new(domain);
+    let joints = peer.node.subscription::<JointState>("/aibo/joint_command", true).expect("subscription");
+    let program = "dogMotorsOn dogStandUp dogComeToStop 0.25 dogWalkMeters dogWaitUntilGaitDone \
+         1.5707963267949 dogTurnRadians dogWaitUntilGaitDone 45 dogHeadPanTo dogSendMotorState dogComeToStop \
+         dogBodyPose print dogDistanceFarSnout print";
+    // Collected while the client runs: a reader forgets a writer's samples once its
+    // participant is gone.
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let stop2 = stop.clone();
+    let collector = std::thread::spawn(move || {
+        let mut all = vec![];
+        while !stop2.load(std::sync::atomic::Ordering::Relaxed) {
+            all.extend(drain(&joints, "joint_command").0);
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        all
+    });
+    let (ok, remote, err) = run(&["--robot", "aibo", "--backend", "ros2", "--domain", &d], program);
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let sent = collector.join().expect("the collector ends");
+    assert!(ok, "{remote:?}\n{err}");
+    let (ok, local, err) = run(&["--robot", "aibo", "--fast"], program);
+    assert!(ok, "{local:?}\n{err}");
+    let (r, l) = (numbers(&remote[0]), numbers(&local[0]));
+    for i in 0..7 {
+        assert!((r[i] - l[i]).abs() < 0.01, "body pose over DDS {r:?}, in process {l:?}");
+    }
+    // The robot walked on until the stop arrived: its IR sees the wall within a few millimetres.
+    assert!((numbers(&remote[1])[0] - numbers(&local[1])[0]).abs() < 0.01, "{remote:?} / {local:?}");
+    // §10 test 71: the head pan went out in radians.
+    let pan = sent.iter().rev().find_map(|m| m.name.iter().position(|n| n == "HeadPan").map(|i| m.position[i]));
+    assert!(pan.is_some_and(|p| (p - 0.7853982).abs() < 1e-6), "{pan:?}");
+}

@@ -4,8 +4,8 @@
 use super::client::Ros2Link;
 use super::participant::{RosNode, RosResult};
 use crate::capability::{
-    Arm, Camera, Capability, EStop, EeLimits, EndEffector, Flight, Gripper, Head, LimitedArm, LimitedBase,
-    LimitedEndEffector, LimitedFlight, LimitedGripper, LimitedHead, LimitedTorso, MobileBase, RangeSensor,
+    Arm, Camera, Capability, EStop, EeLimits, EndEffector, Flight, Gait, Gripper, Head, LimitedArm, LimitedBase,
+    LimitedEndEffector, LimitedFlight, LimitedGait, LimitedGripper, LimitedHead, LimitedTorso, MobileBase, RangeSensor,
     RobotHandles, Torso,
 };
 use crate::config::{Kind, RobotConfig};
@@ -58,7 +58,16 @@ pub fn build(node: &RosNode, cfg: &RobotConfig, estop: &Arc<EStop>) -> RosResult
         }),
         torso: has(Capability::Torso)
             .then(|| Arc::new(LimitedTorso { inner: Arc::new(part.clone()), estop: estop.clone() }) as Arc<dyn Torso>),
-        gait: None,
+        gait: has(Capability::Gait).then(|| {
+            Arc::new(LimitedGait {
+                inner: Arc::new(part.clone()),
+                estop: estop.clone(),
+                config: name.clone(),
+                limits: crate::aibo::LIMITS,
+                names: crate::aibo::AIBO_JOINTS,
+                stand: crate::aibo::STAND,
+            }) as Arc<dyn Gait>
+        }),
         flight,
         sim: None,
         estop: estop.clone(),

@@ -5,18 +5,18 @@
 //! the setpoint toward the target and publishes the commands the words queued.
 //!
 //! Built: end effector (Baxter and PR2 arms, the PR2 base, pidrone, ardrone), arm joints,
-//! gripper, range, head, camera, the PR2 base's twists and torso, and drone flight. The Aibo has
-//! no ROS 2 backend yet: an aibo ros2 config fails at start with the config's name.
+//! gripper, range, head, camera, the PR2 base's twists and torso, drone flight, and the Aibo's
+//! joints, motors, gait, IR and accelerometer.
 
 use super::msgs::{
-    Bool, Empty, Float64, Header, Image, JointState as JointMsg, Odometry, Pose as PoseMsg, PoseStamped,
+    Bool, Empty, Float64, Header, Image, Imu, JointState as JointMsg, Odometry, Pose as PoseMsg, PoseStamped,
     Range as RangeMsg, StringMsg, Time, Twist as TwistMsg, Vector3,
 };
 use super::participant::{RosNode, RosResult};
 use crate::capability::{
-    step_setpoint, Arm, Camera, CameraModel, ControlMode, Dof, EndEffector, Flight, FlightState, Frame, Gripper,
-    GripperState, Head, HeadState, JointState, MobileBase, MovementState, MovementThresholds, MovementTracker, Pose,
-    RangeReading, RangeSensor, RobotError, SpeedLimits, Stamped, Torso, Twist,
+    step_setpoint, AiboPose, AiboRange, Arm, Camera, CameraModel, ControlMode, Dof, EndEffector, Flight, FlightState,
+    Frame, Gait, Gripper, GripperState, Head, HeadState, JointState, MobileBase, MovementState, MovementThresholds,
+    MovementTracker, Pose, RangeReading, RangeSensor, RobotError, SpeedLimits, Stamped, Torso, Twist, AIBO_JOINTS,
 };
 use crate::config::{Kind, Pr2Part, RobotConfig};
 use crate::kinematics::{isometry_from_pose, solve_from_seeds, Chain, IkParams};
@@ -40,6 +40,9 @@ enum Command {
     },
     Torso(f64),
     Twist(Twist),
+    /// Aibo joints, in degrees (they go out in radians).
+    AiboJoints(AiboPose),
+    Motors(bool),
     Nod,
     /// pidrone `set_mode`.
     Mode(&'static str),
@@ -112,9 +115,27 @@ struct LinkState {
     transform_on: bool,
     // Camera.
     camera: Option<CameraState>,
+    aibo: Option<AiboState>,
     outbox: Vec<Command>,
     /// Lines for the machine's console (stale state, rejected messages).
     notices: Vec<String>,
+}
+
+/// The Aibo as the backend knows it. Its topics carry no odometry, so the body pose is dead
+/// reckoning of the commanded gait at the config's walk and turn speeds.
+struct AiboState {
+    sent: AiboPose,
+    joints: Option<(f64, AiboPose)>,
+    motors: bool,
+    /// (turn?, direction, until, machine time).
+    gait: Option<(bool, f64, f64)>,
+    x: f64,
+    y: f64,
+    yaw: f64,
+    walk_speed: f64,
+    turn_speed: f64,
+    ranges: [Option<(Instant, f64)>; 3],
+    accel: Option<[f64; 3]>,
 }
 
 struct CameraState {
@@ -187,6 +208,18 @@ impl LinkState {
     /// `joint_states` named `names`: the arm's joints, the head's, the torso's; a PR2 arm's true
     /// pose is the FK of its joints at the torso's lift.
     fn joints_changed(&mut self, names: &[String], now: f64) {
+        if let Some(a) = self.aibo.as_mut() {
+            let q: Option<Vec<f64>> =
+                AIBO_JOINTS.iter().map(|n| self.joint_map.get(*n).map(|r| r.to_degrees())).collect();
+            if let Some(q) = q {
+                let mut pose = [0.0; 18];
+                pose.copy_from_slice(&q);
+                if a.joints.is_none() {
+                    a.sent = pose;
+                }
+                a.joints = Some((now, pose));
+            }
+        }
         let get = |n: &str| self.joint_map.get(n).copied();
         if let Some(i) = ["head_pan", PR2_HEAD_JOINTS[0]].iter().find_map(|n| get(n)) {
             self.head_pan = Some(i);
@@ -268,6 +301,9 @@ pub struct Ros2Link {
     pulses: Vec<(&'static str, Publisher<Empty>)>,
     cmd_vel: Option<Publisher<TwistMsg>>,
     torso_command: Option<Publisher<JointMsg>>,
+    motors: Option<Publisher<Bool>>,
+    aibo_ranges: Vec<(AiboRange, Subscription<RangeMsg>)>,
+    imu: Option<Subscription<Imu>>,
 }
 
 fn lock(s: &Mutex<LinkState>) -> Result<MutexGuard<'_, LinkState>, RobotError> {
@@ -275,8 +311,8 @@ fn lock(s: &Mutex<LinkState>) -> Result<MutexGuard<'_, LinkState>, RobotError> {
 }
 
 /// The capabilities a ros2 config of this kind gets.
-pub fn supported(kind: Kind) -> bool {
-    kind != Kind::Aibo
+pub fn supported(_kind: Kind) -> bool {
+    true
 }
 
 /// The PR2 head's joints.
@@ -308,11 +344,12 @@ impl Ros2Link {
         let pr2_base = part == Some(Pr2Part::Base);
         let pr2_arm =
             matches!(part, Some(Pr2Part::LeftArm | Pr2Part::RightArm)).then(|| cfg.side.unwrap_or(crate::Side::Left));
-        let on_joint_states = baxter || (cfg.kind == Kind::Pr2 && !pr2_base);
+        let aibo = cfg.kind == Kind::Aibo;
+        let on_joint_states = baxter || aibo || (cfg.kind == Kind::Pr2 && !pr2_base);
         let heartbeat_key = match (cfg.kind, part) {
             (Kind::Baxter, _) => "endpoint_pose",
             (Kind::Pr2, Some(Pr2Part::Base)) => "odom",
-            (Kind::Pr2, _) => "joint_states",
+            (Kind::Pr2, _) | (Kind::Aibo, _) => "joint_states",
             _ => "pose",
         };
         let heartbeat_topic = topic(heartbeat_key)?;
@@ -360,6 +397,7 @@ impl Ros2Link {
         let own_joints: Vec<String> = match part {
             Some(Pr2Part::Head) => PR2_HEAD_JOINTS.iter().map(|s| s.to_string()).collect(),
             Some(Pr2Part::Torso) => vec![PR2_TORSO_JOINT.to_string()],
+            _ if aibo => AIBO_JOINTS.iter().map(|s| s.to_string()).collect(),
             Some(Pr2Part::LeftArm | Pr2Part::RightArm) => {
                 chain.as_ref().map(|c| c.joint_names().iter().map(|n| n.to_string()).collect()).unwrap_or_default()
             }
@@ -452,6 +490,22 @@ impl Ros2Link {
             // The sim and the PiDrone start in position hold.
             transform_on: true,
             camera,
+            aibo: (cfg.kind == Kind::Aibo).then(|| {
+                let a = c.aibo.clone().unwrap_or_default();
+                AiboState {
+                    sent: crate::aibo::LAY,
+                    joints: None,
+                    motors: false,
+                    gait: None,
+                    x: 0.0,
+                    y: 0.0,
+                    yaw: 0.0,
+                    walk_speed: 1.0 / a.walk_s_per_m.unwrap_or(12.0),
+                    turn_speed: std::f64::consts::TAU / a.turn_s_per_rev.unwrap_or(10.0),
+                    ranges: [None; 3],
+                    accel: None,
+                }
+            }),
             outbox: vec![],
             notices: vec![],
         };
@@ -471,13 +525,28 @@ impl Ros2Link {
                 node.publisher(&t, 1)
             })?,
             target_plain: opt(pub_if(cfg.kind == Kind::Ardrone, "target_pose")?, |t| node.publisher(&t, 1))?,
-            joint_command: opt(pub_if(has(C::Arm), "joint_command")?, |t| node.publisher(&t, 1))?,
+            joint_command: opt(pub_if(has(C::Arm) || aibo, "joint_command")?, |t| node.publisher(&t, 1))?,
             speed_ratio: opt(pub_if(baxter, "speed_ratio")?, |t| node.publisher(&t, 1))?,
             gripper_command: opt(pub_if(has(C::Gripper), "gripper_command")?, |t| node.publisher(&t, 1))?,
             gripper_force: opt(pub_if(baxter && has(C::Gripper), "gripper_force")?, |t| node.publisher(&t, 1))?,
             head_command: opt(pub_if(has(C::Head), "head_command")?, |t| node.publisher(&t, 1))?,
             head_nod: opt(pub_if(baxter && has(C::Head), "head_nod")?, |t| node.publisher(&t, 1))?,
-            cmd_vel: opt(pub_if(pr2_base, "cmd_vel")?, |t| node.publisher(&t, 1))?,
+            cmd_vel: opt(pub_if(pr2_base || aibo, "cmd_vel")?, |t| node.publisher(&t, 1))?,
+            motors: opt(pub_if(aibo, "motors")?, |t| node.publisher(&t, 1))?,
+            aibo_ranges: if aibo {
+                let mut v = vec![];
+                for (sensor, key) in [
+                    (AiboRange::NearSnout, "near_snout"),
+                    (AiboRange::FarSnout, "far_snout"),
+                    (AiboRange::Chest, "chest"),
+                ] {
+                    v.push((sensor, node.subscription(&topic(key)?, false)?));
+                }
+                v
+            } else {
+                vec![]
+            },
+            imu: opt(sub_if(aibo, "imu")?, |t| node.subscription(&t, false))?,
             torso_command: opt(pub_if(part == Some(Pr2Part::Torso), "torso_command")?, |t| node.publisher(&t, 1))?,
             mode: opt(pub_if(cfg.kind == Kind::Pidrone, "mode")?, |t| node.publisher(&t, 1))?,
             pulses: {
@@ -596,6 +665,39 @@ impl Ros2Link {
                         }
                         Err(e) => rejected.push(e),
                     }
+                }
+            }
+        }
+        for (sensor, sub) in &self.aibo_ranges {
+            let (msgs, bad) = super::drain(sub, "aibo range");
+            rejected.extend(bad);
+            if let (Some(m), Some(a)) = (msgs.last(), s.aibo.as_mut()) {
+                let value = if m.in_range() { m.range as f64 } else { m.max_range as f64 };
+                a.ranges[*sensor as usize] = Some((Instant::now(), value));
+            }
+        }
+        if let Some(sub) = &self.imu {
+            let (msgs, bad) = super::drain(sub, "imu");
+            rejected.extend(bad);
+            if let (Some(m), Some(a)) = (msgs.last(), s.aibo.as_mut()) {
+                let l = m.linear_acceleration;
+                a.accel = Some([l.x, l.y, l.z]);
+            }
+        }
+        // The Aibo's dead reckoning, and the end of a timed walk or turn.
+        let gait_dt = s.last_pump.map_or(0.0, |t| (now - t).clamp(0.0, 0.1));
+        if let Some(a) = s.aibo.as_mut() {
+            if let Some((turn, dir, until)) = a.gait {
+                let span = (until - (now - gait_dt)).clamp(0.0, gait_dt);
+                if turn {
+                    a.yaw += dir * a.turn_speed * span;
+                } else {
+                    a.x += dir * a.walk_speed * span * a.yaw.cos();
+                    a.y += dir * a.walk_speed * span * a.yaw.sin();
+                }
+                if now >= until {
+                    a.gait = None;
+                    s.outbox.push(Command::Twist(Twist::default()));
                 }
             }
         }
@@ -733,6 +835,22 @@ impl Ros2Link {
             Command::Twist(t) => {
                 if let Some(p) = &self.cmd_vel {
                     let _ = p.publish(twist_msg(t));
+                }
+            }
+            Command::AiboJoints(q) => {
+                if let Some(p) = &self.joint_command {
+                    let _ = p.publish(JointMsg {
+                        header: Header::default(),
+                        name: AIBO_JOINTS.iter().map(|s| s.to_string()).collect(),
+                        position: q.iter().map(|d| d.to_radians()).collect(),
+                        velocity: vec![],
+                        effort: vec![],
+                    });
+                }
+            }
+            Command::Motors(on) => {
+                if let Some(p) = &self.motors {
+                    let _ = p.publish(Bool { data: on });
                 }
             }
             Command::Nod => {
@@ -1224,6 +1342,121 @@ impl Ros2Part {
             }
             Ok(())
         })
+    }
+}
+
+impl Ros2Part {
+    fn aibo<R>(
+        &self,
+        f: impl FnOnce(&mut AiboState, &mut Vec<Command>) -> Result<R, RobotError>,
+    ) -> Result<R, RobotError> {
+        self.with(|s| {
+            let mut outbox = std::mem::take(&mut s.outbox);
+            let r = match s.aibo.as_mut() {
+                Some(a) => f(a, &mut outbox),
+                None => Err(self.no("Aibo")),
+            };
+            s.outbox = outbox;
+            r
+        })
+    }
+}
+
+/// The Aibo over ROS 2: joints and motors on their topics, walking and turning as twists on
+/// `cmd_vel` (±1/12 m/s, ±2π/10 rad/s) that the backend zeroes when the time is up.
+impl Gait for Ros2Part {
+    fn send_joints(&self, pose: &AiboPose) -> Result<(), RobotError> {
+        self.with(|s| s.heartbeat_fresh())?;
+        self.aibo(|a, out| {
+            a.sent = *pose;
+            out.push(Command::AiboJoints(*pose));
+            Ok(())
+        })
+    }
+    fn joint_state(&self) -> Result<(f64, AiboPose), RobotError> {
+        self.with(|s| s.heartbeat_fresh())?;
+        self.aibo(|a, _| a.joints.ok_or_else(|| RobotError::Connection("no Aibo joint state yet".into())))
+    }
+    fn commanded(&self) -> Result<AiboPose, RobotError> {
+        self.aibo(|a, _| Ok(a.sent))
+    }
+    fn motors(&self) -> Result<bool, RobotError> {
+        self.aibo(|a, _| Ok(a.motors))
+    }
+    fn set_motors(&self, on: bool) -> Result<(), RobotError> {
+        self.aibo(|a, out| {
+            a.motors = on;
+            if !on && a.gait.take().is_some() {
+                out.push(Command::Twist(Twist::default()));
+            }
+            // Motors on hold the pose the joints are in.
+            if let Some((_, q)) = a.joints {
+                a.sent = q;
+            }
+            out.push(Command::Motors(on));
+            Ok(())
+        })
+    }
+    fn walk(&self, direction: f64, seconds: f64) -> Result<(), RobotError> {
+        self.with(|s| s.heartbeat_fresh())?;
+        let now = self.with(|s| Ok(s.last_pump.unwrap_or(0.0)))?;
+        self.aibo(|a, out| {
+            a.gait = Some((false, direction, now + seconds));
+            out.push(Command::Twist(Twist { vx: direction * a.walk_speed, vy: 0.0, wz: 0.0 }));
+            Ok(())
+        })
+    }
+    fn turn(&self, direction: f64, seconds: f64) -> Result<(), RobotError> {
+        self.with(|s| s.heartbeat_fresh())?;
+        let now = self.with(|s| Ok(s.last_pump.unwrap_or(0.0)))?;
+        self.aibo(|a, out| {
+            a.gait = Some((true, direction, now + seconds));
+            out.push(Command::Twist(Twist { vx: 0.0, vy: 0.0, wz: direction * a.turn_speed }));
+            Ok(())
+        })
+    }
+    fn stop(&self) -> Result<(), RobotError> {
+        self.aibo(|a, out| {
+            a.gait = None;
+            out.push(Command::Twist(Twist::default()));
+            if let Some((_, q)) = a.joints {
+                a.sent = q;
+                out.push(Command::AiboJoints(q));
+            }
+            Ok(())
+        })
+    }
+    fn gait_active(&self) -> Result<bool, RobotError> {
+        self.aibo(|a, _| Ok(a.gait.is_some()))
+    }
+    fn body_pose(&self) -> Result<Pose, RobotError> {
+        self.aibo(|a, _| {
+            let h = a.joints.map_or(0.0, |(_, q)| crate::aibo::posture_height(&q));
+            Ok(Pose::from_parts(
+                nalgebra::Translation3::new(a.x, a.y, h),
+                nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), a.yaw),
+            ))
+        })
+    }
+    fn distance(&self, sensor: AiboRange) -> Result<f64, RobotError> {
+        let (config, limit) = self.with(|s| Ok((s.config.clone(), s.state_timeout)))?;
+        let topic = match sensor {
+            AiboRange::NearSnout => "near_snout",
+            AiboRange::FarSnout => "far_snout",
+            AiboRange::Chest => "chest",
+        };
+        self.aibo(|a, _| match a.ranges[sensor as usize] {
+            Some((at, v)) if at.elapsed().as_secs_f64() <= limit => Ok(v),
+            other => Err(RobotError::StaleState {
+                config,
+                topic: topic.into(),
+                age: other.map_or(0.0, |(at, _)| at.elapsed().as_secs_f64()),
+                limit,
+            }),
+        })
+    }
+    fn accelerometer(&self) -> Result<[f64; 3], RobotError> {
+        self.aibo(|a, _| a.accel.ok_or_else(|| RobotError::Connection("no Aibo IMU sample yet".into())))
     }
 }
 

@@ -6,11 +6,11 @@
 use super::client::{supported, PR2_HEAD_JOINTS, PR2_TORSO_JOINT};
 use super::machine_topics::ESTOP_TOPIC;
 use super::msgs::{
-    Bool, Empty, Float64, Header, Image, JointState as JointMsg, Odometry, Pose as PoseMsg, PoseStamped,
+    Bool, Empty, Float64, Header, Image, Imu, JointState as JointMsg, Odometry, Pose as PoseMsg, PoseStamped,
     PoseWithCovariance, Range as RangeMsg, StringMsg, Time, Twist as TwistMsg,
 };
 use super::participant::{RosNode, RosResult};
-use crate::capability::{Capability, ControlMode, EStop, RobotHandles, Twist};
+use crate::capability::{AiboRange, Capability, ControlMode, EStop, RobotHandles, Twist, AIBO_JOINTS};
 use crate::config::{Kind, Pr2Part, RobotConfig};
 use crate::sim::{Scene, SimClock, SimWorld};
 use ros2_client::{Publisher, Subscription};
@@ -33,6 +33,10 @@ struct Served {
     /// Percent of the gripper per unit on its topics (1, or 100 / max opening in metres).
     gripper_scale: f64,
     part_kind: Option<Pr2Part>,
+    // Aibo.
+    motors: Option<Subscription<Bool>>,
+    aibo_ranges: Vec<(AiboRange, Publisher<RangeMsg>)>,
+    imu: Option<Publisher<Imu>>,
     joint_states: Option<Publisher<JointMsg>>,
     gripper_state: Option<Publisher<JointMsg>>,
     range: Option<(Publisher<RangeMsg>, f32, f32)>,
@@ -193,6 +197,7 @@ impl Served {
         let drone = matches!(cfg.kind, Kind::Pidrone | Kind::Ardrone);
         let part_kind = if cfg.kind == Kind::Pr2 { cfg.part } else { None };
         let pr2_base = part_kind == Some(Pr2Part::Base);
+        let aibo = cfg.kind == Kind::Aibo;
         let pr2_arm = matches!(part_kind, Some(Pr2Part::LeftArm | Pr2Part::RightArm));
         let has = |c| cfg.has(c);
         let g = cfg.config.gripper.clone().unwrap_or_default();
@@ -222,13 +227,28 @@ impl Served {
                 .map(|t| node.publisher(&t, 1))
                 .transpose()?,
             odom: pub_if(pr2_base, "odom", 1)?.map(|t| node.publisher(&t, 1)).transpose()?,
-            cmd_vel: pub_if(pr2_base, "cmd_vel", 1)?.map(|t| node.subscription(&t, true)).transpose()?,
+            cmd_vel: pub_if(pr2_base || aibo, "cmd_vel", 1)?.map(|t| node.subscription(&t, true)).transpose()?,
             torso_command: pub_if(part_kind == Some(Pr2Part::Torso), "torso_command", 1)?
                 .map(|t| node.subscription(&t, true))
                 .transpose()?,
             gripper_scale,
             part_kind,
-            joint_states: pub_if(baxter || (cfg.kind == Kind::Pr2 && !pr2_base), "joint_states", 1)?
+            motors: pub_if(aibo, "motors", 1)?.map(|t| node.subscription(&t, true)).transpose()?,
+            aibo_ranges: if aibo {
+                let mut v = vec![];
+                for (sensor, key) in [
+                    (AiboRange::NearSnout, "near_snout"),
+                    (AiboRange::FarSnout, "far_snout"),
+                    (AiboRange::Chest, "chest"),
+                ] {
+                    v.push((sensor, node.publisher(&topic(key)?, 1)?));
+                }
+                v
+            } else {
+                vec![]
+            },
+            imu: pub_if(aibo, "imu", 1)?.map(|t| node.publisher(&t, 1)).transpose()?,
+            joint_states: pub_if(baxter || aibo || (cfg.kind == Kind::Pr2 && !pr2_base), "joint_states", 1)?
                 .map(|t| node.publisher(&t, 8))
                 .transpose()?,
             gripper_state: pub_if(has(Capability::Gripper), "gripper_state", 1)?
@@ -243,7 +263,7 @@ impl Served {
             target_plain: pub_if(cfg.kind == Kind::Ardrone, "target_pose", 1)?
                 .map(|t| node.subscription(&t, true))
                 .transpose()?,
-            joint_command: pub_if(has(Capability::Arm), "joint_command", 1)?
+            joint_command: pub_if(has(Capability::Arm) || aibo, "joint_command", 1)?
                 .map(|t| node.subscription(&t, true))
                 .transpose()?,
             speed_ratio: pub_if(baxter, "speed_ratio", 1)?.map(|t| node.subscription(&t, true)).transpose()?,
@@ -293,7 +313,50 @@ impl Served {
             log.extend(bad);
             targets.extend(m.into_iter().map(|p| p.to_isometry()));
         }
-        let joints = self.joint_command.as_ref().map(|s| super::drain(s, "joint_command"));
+        let mut joints = self.joint_command.as_ref().map(|s| super::drain(s, "joint_command"));
+        if let Some(g) = &h.gait {
+            // Motors first: switching them on holds the joints where they are, and a pose sent
+            // in the same tick must land after that.
+            if let Some(sub) = &self.motors {
+                if let Some(m) = super::drain(sub, "motors").0.last() {
+                    note(&mut log, &name, g.set_motors(m.data), "motors");
+                }
+            }
+            if let Some((msgs, bad)) = joints.take() {
+                log.extend(bad);
+                if let Some(m) = msgs.last() {
+                    let q: Option<Vec<f64>> = AIBO_JOINTS
+                        .iter()
+                        .map(|n| {
+                            m.name.iter().position(|x| x == n).and_then(|i| m.position.get(i)).map(|r| r.to_degrees())
+                        })
+                        .collect();
+                    match q {
+                        Some(q) => {
+                            let mut pose = [0.0; 18];
+                            pose.copy_from_slice(&q);
+                            note(&mut log, &name, g.send_joints(&pose), "joint_command");
+                        }
+                        None => log.push(format!("`{name}` joint_command: the 18 Aibo joints are needed")),
+                    }
+                }
+            }
+            if let Some(sub) = &self.cmd_vel {
+                if let Some(m) = super::drain(sub, "cmd_vel").0.last() {
+                    // The Aibo walks or turns at its own speed until told to stop.
+                    let r = if m.linear.x != 0.0 {
+                        g.walk(m.linear.x.signum(), 3600.0)
+                    } else if m.angular.z != 0.0 {
+                        g.turn(m.angular.z.signum(), 3600.0)
+                    } else if g.gait_active().unwrap_or(false) {
+                        g.stop()
+                    } else {
+                        Ok(())
+                    };
+                    note(&mut log, &name, r, "cmd_vel");
+                }
+            }
+        }
         if let (Some(ee), Some(Ok(t))) = (&h.end_effector, targets.into_iter().last()) {
             let in_joints = h.arm.as_ref().and_then(|a| a.control_mode().ok()) == Some(ControlMode::Joints);
             if !in_joints {
@@ -438,6 +501,10 @@ impl Served {
                 name.push(PR2_TORSO_JOINT.into());
                 position.push(at);
             }
+            if let Some(Ok((_, q))) = h.gait.as_ref().map(|g| g.joint_state()) {
+                name.extend(AIBO_JOINTS.iter().map(|s| s.to_string()));
+                position.extend(q.iter().map(|d| d.to_radians()));
+            }
             if !name.is_empty() {
                 let _ = p.publish(JointMsg { header: header(""), name, position, velocity: vec![], effort: vec![] });
             }
@@ -479,6 +546,29 @@ impl Served {
                     range,
                     variance: 0.0,
                 });
+            }
+        }
+        if let Some(g) = &h.gait {
+            for (sensor, p) in &self.aibo_ranges {
+                if let Ok(d) = g.distance(*sensor) {
+                    let (lo, hi) = crate::sim::IR_LIMITS[*sensor as usize];
+                    let _ = p.publish(RangeMsg {
+                        header: header(""),
+                        radiation_type: RangeMsg::INFRARED,
+                        field_of_view: 0.05,
+                        min_range: lo as f32,
+                        max_range: hi as f32,
+                        range: d as f32,
+                        variance: 0.0,
+                    });
+                }
+            }
+            if let (Some(p), Ok(a)) = (&self.imu, g.accelerometer()) {
+                let mut imu = Imu { header: header("aibo"), ..Default::default() };
+                imu.linear_acceleration.x = a[0];
+                imu.linear_acceleration.y = a[1];
+                imu.linear_acceleration.z = a[2];
+                let _ = p.publish(imu);
             }
         }
         if let (Some(p), Some(f)) = (&self.flight_state, &h.flight) {
