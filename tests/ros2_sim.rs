@@ -337,5 +337,5 @@ fn the_aibo_walks_turns_and_sends_its_joints_over_dds() {
     assert!((numbers(&remote[1])[0] - numbers(&local[1])[0]).abs() < 0.01, "{remote:?} / {local:?}");
     // §10 test 71: the head pan went out in radians.
     let pan = sent.iter().rev().find_map(|m| m.name.iter().position(|n| n == "HeadPan").map(|i| m.position[i]));
-    assert!(pan.is_some_and(|p| (p - 0.7853982).abs() < 1e-6), "{pan:?}");
+    assert!(pan.is_some_and(|p| (p - std::f64::consts::FRAC_PI_4).abs() < 1e-6), "{pan:?}");
 }
