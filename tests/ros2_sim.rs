@@ -339,3 +339,33 @@ fn the_aibo_walks_turns_and_sends_its_joints_over_dds() {
     let pan = sent.iter().rev().find_map(|m| m.name.iter().position(|n| n == "HeadPan").map(|i| m.position[i]));
     assert!(pan.is_some_and(|p| (p - std::f64::consts::FRAC_PI_4).abs() < 1e-6), "{pan:?}");
 }
+
+#[test]
+fn baxters_lights_and_face_go_out_on_their_topics() {
+    let domain = test_domain();
+    let d = domain.to_string();
+    let _sim = sim("baxter_left", &d, false);
+    let peer = Peer::new(domain);
+    let red =
+        peer.node.subscription::<back_robots::ros2::Float32>("/robot/sonar/head_sonar/lights/set_red_level", true);
+    let face = peer.node.subscription::<back_robots::ros2::Image>("/robot/xdisplay", true);
+    let (red, face) = (red.expect("subscription"), face.expect("subscription"));
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let stop2 = stop.clone();
+    let collector = std::thread::spawn(move || {
+        let (mut reds, mut faces) = (vec![], vec![]);
+        while !stop2.load(std::sync::atomic::Ordering::Relaxed) {
+            reds.extend(drain(&red, "red").0.into_iter().map(|m| m.data));
+            faces.extend(drain(&face, "face").0.into_iter().map(|m| (m.width, m.height, m.encoding, m.data.len())));
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        (reds, faces)
+    });
+    let program = "0.5 waitForSeconds 50 setRedHalo happyFace 0.5 waitForSeconds \"shown\" print";
+    let (ok, out, err) = run(&["--robot", "baxter_left", "--backend", "ros2", "--domain", &d], program);
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let (reds, faces) = collector.join().expect("collector");
+    assert!(ok && out == ["shown"], "{out:?}\n{err}");
+    assert_eq!(reds, [50.0]);
+    assert_eq!(faces, [(1024, 600, "bgr8".to_string(), 1024 * 600 * 3)]);
+}

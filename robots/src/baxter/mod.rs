@@ -6,7 +6,7 @@ pub mod display;
 pub mod words;
 
 pub use arm::{arm_chain, ee_chain, DEFAULT_HAND_TO_EE, NEUTRAL};
-pub use display::Display;
+pub use display::{shipped_face, Display, FaceImage, FACE_SIZE};
 pub use words::BaxterPack;
 
 /// `head_pan` turns about z at this point of `base` (robots.md §7.2) …

@@ -2,7 +2,7 @@
 //! torso fan. The rest of the Baxter set is generic (§6.2–§6.5); the prelude adds `goHome`
 //! and `liftArm`.
 
-use super::display::Display;
+use super::display::{Display, FaceImage, FACE_SIZE};
 use crate::capability::{in_range, RobotError};
 use crate::config::Kind;
 use crate::words::{fail, register_table, w, Needs, RobotRef, RobotWord};
@@ -12,11 +12,9 @@ use std::sync::Arc;
 const BAXTER: Needs = Needs::Kind(Kind::Baxter);
 
 fn display(ctx: &Ctx, r: &RobotRef) -> Result<Arc<dyn Display>, RuntimeError> {
-    let sim = r.borrow().handles.sim.clone();
-    match sim {
-        Some(s) => Ok(Arc::new(s)),
-        None => Err(fail(ctx, RobotError::NoCapability { config: r.borrow().name(), capability: "display".into() })),
-    }
+    let display = r.borrow().handles.display.clone();
+    display
+        .ok_or_else(|| fail(ctx, RobotError::NoCapability { config: r.borrow().name(), capability: "display".into() }))
 }
 
 fn level(ctx: &mut Ctx, what: &str) -> Result<f64, RuntimeError> {
@@ -33,8 +31,8 @@ fn halo(c: &mut Ctx, r: &RobotRef, red: bool) -> Result<(), RuntimeError> {
     Ok(())
 }
 
-fn face(c: &mut Ctx, r: &RobotRef, name: &str) -> Result<(), RuntimeError> {
-    display(c, r)?.show_face(name).map_err(|e| fail(c, e))
+fn face(c: &mut Ctx, r: &RobotRef, name: &str, image: Option<&FaceImage>) -> Result<(), RuntimeError> {
+    display(c, r)?.show_face(name, image).map_err(|e| fail(c, e))
 }
 
 fn fan(c: &mut Ctx, r: &RobotRef, mode: &str) -> Result<(), RuntimeError> {
@@ -86,10 +84,10 @@ pub const WORDS: &[RobotWord] = &[
     w("unSilenceSonar", "( -- )", BAXTER, "sonar on", |c, r| {
         display(c, r)?.set_sonar_enabled(true).map_err(|e| fail(c, e))
     }),
-    w("happyFace", "( -- )", BAXTER, "show the shipped happy face", |c, r| face(c, r, "happy")),
-    w("sadFace", "( -- )", BAXTER, "show the shipped sad face", |c, r| face(c, r, "sad")),
-    w("neutralFace", "( -- )", BAXTER, "show the shipped neutral face", |c, r| face(c, r, "neutral")),
-    w("blankFace", "( -- )", BAXTER, "show a blank face", |c, r| face(c, r, "blank")),
+    w("happyFace", "( -- )", BAXTER, "show the shipped happy face", |c, r| face(c, r, "happy", None)),
+    w("sadFace", "( -- )", BAXTER, "show the shipped sad face", |c, r| face(c, r, "sad", None)),
+    w("neutralFace", "( -- )", BAXTER, "show the shipped neutral face", |c, r| face(c, r, "neutral", None)),
+    w("blankFace", "( -- )", BAXTER, "show a blank face", |c, r| face(c, r, "blank", None)),
     w(
         "publishImageFileToFace",
         "( \"file\" -- )",
@@ -104,7 +102,10 @@ pub const WORDS: &[RobotWord] = &[
                 .decode()
                 .map_err(|e| c.error(format!("`{file}` is not an image this build reads (PNG): {e}")))?;
             let shown = format!("file {file} ({}x{} scaled to 1024x600)", img.width(), img.height());
-            face(c, r, &shown)?;
+            let (w, h) = FACE_SIZE;
+            let rgb = img.resize_exact(w, h, image::imageops::FilterType::Triangle).to_rgb8();
+            let bgr = rgb.pixels().flat_map(|p| [p[2], p[1], p[0]]).collect();
+            face(c, r, &shown, Some(&FaceImage { width: w, height: h, bgr }))?;
             c.drop_args(1);
             Ok(())
         },
@@ -115,11 +116,14 @@ pub const WORDS: &[RobotWord] = &[
             return Err(fail(c, RobotError::NoCapability { config: r.borrow().name(), capability: "camera".into() }));
         };
         cam.set_subscribed(true).map_err(|e| fail(c, e))?;
-        let shown = match cam.latest().map_err(|e| fail(c, e))? {
+        let latest = cam.latest().map_err(|e| fail(c, e))?;
+        let shown = match &latest {
             Some(f) => format!("wrist frame at {:.2} s", f.stamp),
             None => "wrist view (no frame yet)".to_string(),
         };
-        face(c, r, &shown)
+        let image =
+            latest.map(|f| FaceImage { width: f.value.width, height: f.value.height, bgr: f.value.bgr.clone() });
+        face(c, r, &shown, image.as_ref())
     }),
     w("torsoFanOn", "( -- )", BAXTER, "torso fan on", |c, r| fan(c, r, "on")),
     w("torsoFanOff", "( -- )", BAXTER, "torso fan off", |c, r| fan(c, r, "off")),

@@ -19,6 +19,8 @@ pub struct RobotHandles {
     pub torso: Option<Arc<dyn Torso>>,
     pub gait: Option<Arc<dyn Gait>>,
     pub flight: Option<Arc<dyn Flight>>,
+    /// Baxter's lights, sonar LEDs, face screen and torso fan (§6.8).
+    pub display: Option<Arc<dyn crate::baxter::Display>>,
     /// Test hooks of the simulator (`sim` capability).
     pub sim: Option<SimPart>,
     pub estop: Arc<EStop>,

@@ -69,6 +69,7 @@ pub fn build(node: &RosNode, cfg: &RobotConfig, estop: &Arc<EStop>) -> RosResult
             }) as Arc<dyn Gait>
         }),
         flight,
+        display: (cfg.kind == Kind::Baxter).then(|| Arc::new(part.clone()) as Arc<dyn crate::baxter::Display>),
         sim: None,
         estop: estop.clone(),
     };

@@ -9,8 +9,8 @@
 //! joints, motors, gait, IR and accelerometer.
 
 use super::msgs::{
-    Bool, Empty, Float64, Header, Image, Imu, JointState as JointMsg, Odometry, Pose as PoseMsg, PoseStamped,
-    Range as RangeMsg, StringMsg, Time, Twist as TwistMsg, Vector3,
+    Bool, Empty, Float32, Float64, Header, Image, Imu, JointState as JointMsg, Odometry, Pose as PoseMsg, PoseStamped,
+    Range as RangeMsg, StringMsg, Time, Twist as TwistMsg, UInt16, Vector3,
 };
 use super::participant::{RosNode, RosResult};
 use crate::capability::{
@@ -43,6 +43,15 @@ enum Command {
     /// Aibo joints, in degrees (they go out in radians).
     AiboJoints(AiboPose),
     Motors(bool),
+    Halo {
+        red: Option<f64>,
+        green: Option<f64>,
+    },
+    SonarLeds(u16),
+    SonarEnabled(bool),
+    Face(Arc<crate::baxter::FaceImage>),
+    /// The torso fan: 0 off, the level when on, −1 automatic.
+    Fan(f64),
     Nod,
     /// pidrone `set_mode`.
     Mode(&'static str),
@@ -116,6 +125,8 @@ struct LinkState {
     // Camera.
     camera: Option<CameraState>,
     aibo: Option<AiboState>,
+    /// Baxter's lights, LEDs, face and fan as last commanded.
+    display: crate::sim::DisplayState,
     outbox: Vec<Command>,
     /// Lines for the machine's console (stale state, rejected messages).
     notices: Vec<String>,
@@ -302,6 +313,11 @@ pub struct Ros2Link {
     cmd_vel: Option<Publisher<TwistMsg>>,
     torso_command: Option<Publisher<JointMsg>>,
     motors: Option<Publisher<Bool>>,
+    halo: Option<(Publisher<Float32>, Publisher<Float32>)>,
+    sonar_leds: Option<Publisher<UInt16>>,
+    sonar_enable: Option<Publisher<UInt16>>,
+    face: Option<Publisher<Image>>,
+    torso_fan: Option<Publisher<Float64>>,
     aibo_ranges: Vec<(AiboRange, Subscription<RangeMsg>)>,
     imu: Option<Subscription<Imu>>,
 }
@@ -506,6 +522,7 @@ impl Ros2Link {
                     accel: None,
                 }
             }),
+            display: crate::sim::DisplayState::default(),
             outbox: vec![],
             notices: vec![],
         };
@@ -533,6 +550,15 @@ impl Ros2Link {
             head_nod: opt(pub_if(baxter && has(C::Head), "head_nod")?, |t| node.publisher(&t, 1))?,
             cmd_vel: opt(pub_if(pr2_base || aibo, "cmd_vel")?, |t| node.publisher(&t, 1))?,
             motors: opt(pub_if(aibo, "motors")?, |t| node.publisher(&t, 1))?,
+            halo: if baxter {
+                Some((node.publisher(&topic("halo_red")?, 1)?, node.publisher(&topic("halo_green")?, 1)?))
+            } else {
+                None
+            },
+            sonar_leds: opt(pub_if(baxter, "sonar_leds")?, |t| node.publisher(&t, 1))?,
+            sonar_enable: opt(pub_if(baxter, "sonar_enable")?, |t| node.publisher(&t, 1))?,
+            face: opt(pub_if(baxter, "face")?, |t| node.publisher(&t, 1))?,
+            torso_fan: opt(pub_if(baxter, "torso_fan")?, |t| node.publisher(&t, 1))?,
             aibo_ranges: if aibo {
                 let mut v = vec![];
                 for (sensor, key) in [
@@ -848,6 +874,40 @@ impl Ros2Link {
                     });
                 }
             }
+            Command::Halo { red, green } => {
+                if let Some((r, g)) = &self.halo {
+                    if let Some(v) = red {
+                        let _ = r.publish(Float32 { data: v as f32 });
+                    }
+                    if let Some(v) = green {
+                        let _ = g.publish(Float32 { data: v as f32 });
+                    }
+                }
+            }
+            Command::SonarLeds(bits) => {
+                if let Some(p) = &self.sonar_leds {
+                    let _ = p.publish(UInt16 { data: bits });
+                }
+            }
+            Command::SonarEnabled(on) => {
+                if let Some(p) = &self.sonar_enable {
+                    let _ = p.publish(UInt16 { data: u16::from(on) });
+                }
+            }
+            Command::Face(img) => {
+                if let Some(p) = &self.face {
+                    let _ = p.publish(Image {
+                        header: Header::default(),
+                        height: img.height,
+                        width: img.width,
+                        encoding: "bgr8".into(),
+                        is_bigendian: 0,
+                        step: 3 * img.width,
+                        data: img.bgr.clone(),
+                    });
+                }
+            }
+            Command::Fan(v) => f(&self.torso_fan, v),
             Command::Motors(on) => {
                 if let Some(p) = &self.motors {
                     let _ = p.publish(Bool { data: on });
@@ -1457,6 +1517,63 @@ impl Gait for Ros2Part {
     }
     fn accelerometer(&self) -> Result<[f64; 3], RobotError> {
         self.aibo(|a, _| a.accel.ok_or_else(|| RobotError::Connection("no Aibo IMU sample yet".into())))
+    }
+}
+
+/// Baxter's lights, LEDs, face screen and fan over ROS 2 (§8.4): each a command on its topic;
+/// a shipped face is drawn for the screen.
+impl crate::baxter::Display for Ros2Part {
+    fn set_halo(&self, red: Option<f64>, green: Option<f64>) -> Result<(), RobotError> {
+        self.with(|s| {
+            if let Some(r) = red {
+                s.display.red_halo = r;
+            }
+            if let Some(g) = green {
+                s.display.green_halo = g;
+            }
+            s.outbox.push(Command::Halo { red, green });
+            Ok(())
+        })
+    }
+    fn set_sonar_leds(&self, bits: u16) -> Result<(), RobotError> {
+        self.with(|s| {
+            s.display.sonar_leds = bits;
+            s.outbox.push(Command::SonarLeds(bits));
+            Ok(())
+        })
+    }
+    fn set_sonar_enabled(&self, on: bool) -> Result<(), RobotError> {
+        self.with(|s| {
+            s.display.sonar_enabled = on;
+            s.outbox.push(Command::SonarEnabled(on));
+            Ok(())
+        })
+    }
+    fn show_face(&self, what: &str, image: Option<&crate::baxter::FaceImage>) -> Result<(), RobotError> {
+        let img = image.cloned().unwrap_or_else(|| crate::baxter::shipped_face(what));
+        self.with(|s| {
+            s.display.face = what.to_string();
+            s.outbox.push(Command::Face(Arc::new(img)));
+            Ok(())
+        })
+    }
+    fn set_fan(&self, mode: &str, level: Option<f64>) -> Result<(), RobotError> {
+        self.with(|s| {
+            s.display.fan = mode.to_string();
+            if let Some(l) = level {
+                s.display.fan_level = l;
+            }
+            let v = match mode {
+                "off" => 0.0,
+                "auto" => -1.0,
+                _ => s.display.fan_level,
+            };
+            s.outbox.push(Command::Fan(v));
+            Ok(())
+        })
+    }
+    fn state(&self) -> Result<crate::sim::DisplayState, RobotError> {
+        self.with(|s| Ok(s.display.clone()))
     }
 }
 

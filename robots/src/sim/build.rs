@@ -367,6 +367,7 @@ fn handles(
             }) as Arc<dyn crate::capability::Gait>
         }),
         flight,
+        display: (cfg.kind == Kind::Baxter).then(|| Arc::new(part.clone()) as Arc<dyn crate::baxter::Display>),
         sim: Some(part),
         estop: estop.clone(),
     }
