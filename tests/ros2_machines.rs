@@ -136,3 +136,22 @@ fn back_remote_sends_lines_and_shows_the_console_and_the_stack() {
     let home = configs[0].config.end_effector.as_ref().and_then(|e| e.home).expect("a home pose");
     assert!((x - (home[0] + 0.02)).abs() < 1e-9, "{last} (home x {})", home[0]);
 }
+
+#[test]
+fn an_estop_in_one_process_stops_the_machines_of_another() {
+    let d = test_domain().to_string();
+    let mut right = Back::start(&["--robot", "baxter_right", "--serve", "--domain", &d]);
+    let rx = right.lines();
+    let mut seen = vec![];
+    let mut left = Back::start(&["--robot", "baxter_left", "--serve", "--domain", &d]);
+    let lrx = left.lines();
+    // Both are up and have heard each other once a program crosses over.
+    left.line("\"\\\"heard\\\" print\" \"baxter_right\" sendProgram");
+    assert!(ros2_common::wait_line(&rx, "heard", Duration::from_secs(15), &mut seen).is_some(), "{seen:?}");
+    left.line("estop");
+    assert!(ros2_common::wait_line(&rx, "E-STOP", Duration::from_secs(5), &mut seen).is_some(), "{seen:?}");
+    right.line("xUp");
+    let refused = ros2_common::wait_line(&rx, "e-stop is engaged", Duration::from_secs(5), &mut seen);
+    assert!(refused.is_some(), "{seen:?}");
+    drop(lrx);
+}

@@ -369,3 +369,19 @@ fn baxters_lights_and_face_go_out_on_their_topics() {
     assert_eq!(reds, [50.0]);
     assert_eq!(faces, [(1024, 600, "bgr8".to_string(), 1024 * 600 * 3)]);
 }
+
+#[test]
+fn wrist_camera_frames_over_dds_fill_the_vision_stream_with_their_poses() {
+    let domain = test_domain().to_string();
+    let _sim = sim("baxter_left", &domain, false);
+    let program =
+        "\"baxter_left_camera\" lf.setCamera activateSensorStreaming 2 waitForSeconds deactivateSensorStreaming \
+         streamImageBufferSize print 0 streamSetImageBufferCurrentIdx streamPoseForCurrentImage print truePose print";
+    let (ok, out, err) = run(&["--robot", "baxter_left", "--backend", "ros2", "--domain", &domain], program);
+    assert!(ok, "{out:?}\n{err}");
+    // The sim renders at 30 Hz while someone listens (slower in a debug build); the frames
+    // come over as bgr8 Images and keep the arm's pose.
+    let frames: usize = out[0].parse().expect("a count");
+    assert!((5..=61).contains(&frames), "{frames} frames in 2 s");
+    assert_eq!(out[1], out[2], "the frame's pose is the arm's true pose");
+}
