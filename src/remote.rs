@@ -36,18 +36,8 @@ impl Completer for RemoteHelper {
     type Candidate = Pair;
 
     fn complete(&self, line: &str, pos: usize, _: &Context<'_>) -> rustyline::Result<(usize, Vec<Pair>)> {
-        let start = line[..pos].rfind(char::is_whitespace).map_or(0, |i| i + 1);
-        let prefix = &line[start..pos];
-        if prefix.is_empty() {
-            return Ok((start, vec![]));
-        }
         let words = self.heard.lock().map(|h| h.words.clone()).unwrap_or_default();
-        let c = words
-            .into_iter()
-            .filter(|w| w.starts_with(prefix))
-            .map(|w| Pair { display: w.clone(), replacement: w })
-            .collect();
-        Ok((start, c))
+        Ok(crate::repl::complete_word(words.iter(), line, pos))
     }
 }
 

@@ -173,24 +173,23 @@ impl Completer for BackHelper {
     type Candidate = Pair;
 
     fn complete(&self, line: &str, pos: usize, _: &Context<'_>) -> rustyline::Result<(usize, Vec<Pair>)> {
-        let start = line[..pos].rfind(char::is_whitespace).map_or(0, |i| i + 1);
-        let prefix = &line[start..pos];
-        if prefix.is_empty() {
-            return Ok((start, vec![]));
-        }
         let vars = self.names.vars.lock().map(|v| v.clone()).unwrap_or_default();
-        let mut c: Vec<&str> = self
-            .names
-            .builtins
-            .iter()
-            .chain(vars.iter())
-            .map(String::as_str)
-            .filter(|n| n.starts_with(prefix))
-            .collect();
-        c.sort_unstable();
-        c.dedup();
-        Ok((start, c.into_iter().map(|n| Pair { display: n.to_string(), replacement: n.to_string() }).collect()))
+        Ok(complete_word(self.names.builtins.iter().chain(vars.iter()), line, pos))
     }
+}
+
+/// The words among `names` that complete the word before `pos`: where it starts, and the
+/// candidates in order (the REPL and `back remote` share it).
+pub(crate) fn complete_word<'a>(names: impl Iterator<Item = &'a String>, line: &str, pos: usize) -> (usize, Vec<Pair>) {
+    let start = line[..pos].rfind(char::is_whitespace).map_or(0, |i| i + 1);
+    let prefix = &line[start..pos];
+    if prefix.is_empty() {
+        return (start, vec![]);
+    }
+    let mut c: Vec<&str> = names.map(String::as_str).filter(|n| n.starts_with(prefix)).collect();
+    c.sort_unstable();
+    c.dedup();
+    (start, c.into_iter().map(|n| Pair { display: n.to_string(), replacement: n.to_string() }).collect())
 }
 
 impl Hinter for BackHelper {

@@ -116,6 +116,21 @@ pub trait FrameRenderer: Send + Sync {
     fn render(&self, scene: &RenderScene, model: &CameraModel, camera_pose: &Pose) -> Vec<u8>;
 }
 
+impl CameraModel {
+    /// The model of a camera that is not there: 0 × 0 pixels.
+    pub fn none() -> CameraModel {
+        CameraModel {
+            width: 0,
+            height: 0,
+            mu: [0.0; 2],
+            kappa: [0.0; 2],
+            center: [0.0; 2],
+            crop: [0.0; 2],
+            r: [[1.0, 0.0], [0.0, 1.0]],
+        }
+    }
+}
+
 pub trait Camera: Send + Sync {
     fn model(&self) -> CameraModel;
     fn hand_offset(&self) -> Result<Pose, RobotError>;

@@ -29,7 +29,7 @@ pub use fence::Fence;
 pub use flight::{Flight, FlightState};
 pub use gait::{AiboPose, AiboRange, Gait, AIBO_JOINTS};
 pub use gripper::Gripper;
-pub use handles::RobotHandles;
+pub use handles::{behind_limiters, Part, RobotHandles};
 pub use head::{Head, HeadState};
 pub use kinds::Capability;
 pub use limits::{

@@ -19,7 +19,7 @@ use crate::capability::{
     MovementTracker, Pose, RangeReading, RangeSensor, RobotError, SpeedLimits, Stamped, Torso, Twist, AIBO_JOINTS,
 };
 use crate::config::{Kind, Pr2Part, RobotConfig};
-use crate::kinematics::{isometry_from_pose, solve_from_seeds, Chain, IkParams};
+use crate::kinematics::{solve_from_seeds, Chain, IkParams};
 use ros2_client::{Publisher, Subscription};
 use std::collections::HashMap;
 use std::collections::VecDeque;
@@ -331,6 +331,19 @@ pub fn supported(_kind: Kind) -> bool {
     true
 }
 
+/// The `[ros2.topics]` keys of a kind's Empty commands (pidrone transforms, ardrone flight).
+pub fn pulse_keys(kind: Kind) -> &'static [&'static str] {
+    match kind {
+        Kind::Pidrone => &["reset_transform", "toggle_transform"],
+        Kind::Ardrone => &["takeoff", "land", "reset"],
+        _ => &[],
+    }
+}
+
+/// The Aibo's IR sensors and their `[ros2.topics]` keys.
+pub const AIBO_RANGE_KEYS: [(AiboRange, &str); 3] =
+    [(AiboRange::NearSnout, "near_snout"), (AiboRange::FarSnout, "far_snout"), (AiboRange::Chest, "chest")];
+
 /// The PR2 head's joints.
 pub const PR2_HEAD_JOINTS: [&str; 2] = ["head_pan_joint", "head_tilt_joint"];
 /// The PR2 torso's joint.
@@ -434,18 +447,10 @@ impl Ros2Link {
         let gripper_scale =
             if g.native_unit.as_deref() == Some("metres") { 100.0 / g.max_opening_m.unwrap_or(0.086) } else { 1.0 };
         let camera = if has(C::Camera) {
-            c.camera.clone().map(|k| CameraState {
+            crate::sim::camera_model(c).map(|(model, hand_offset)| CameraState {
                 name: format!("{}_camera", cfg.name()),
-                model: CameraModel {
-                    width: k.width.unwrap_or(640),
-                    height: k.height.unwrap_or(400),
-                    mu: k.mu.unwrap_or([0.0024, 0.00245]),
-                    kappa: k.kappa.unwrap_or([0.0, 0.0]),
-                    center: k.center.unwrap_or([320.0, 200.0]),
-                    crop: k.crop.unwrap_or([0.0, 0.0]),
-                    r: k.r.unwrap_or([[1.0, 0.0], [0.0, 1.0]]),
-                },
-                hand_offset: k.hand_offset.and_then(|p| isometry_from_pose(&p)).unwrap_or_else(Pose::identity),
+                model,
+                hand_offset,
                 subscribed: false,
                 pending: VecDeque::new(),
                 latest: None,
@@ -561,11 +566,7 @@ impl Ros2Link {
             torso_fan: opt(pub_if(baxter, "torso_fan")?, |t| node.publisher(&t, 1))?,
             aibo_ranges: if aibo {
                 let mut v = vec![];
-                for (sensor, key) in [
-                    (AiboRange::NearSnout, "near_snout"),
-                    (AiboRange::FarSnout, "far_snout"),
-                    (AiboRange::Chest, "chest"),
-                ] {
+                for (sensor, key) in AIBO_RANGE_KEYS {
                     v.push((sensor, node.subscription(&topic(key)?, false)?));
                 }
                 v
@@ -576,13 +577,8 @@ impl Ros2Link {
             torso_command: opt(pub_if(part == Some(Pr2Part::Torso), "torso_command")?, |t| node.publisher(&t, 1))?,
             mode: opt(pub_if(cfg.kind == Kind::Pidrone, "mode")?, |t| node.publisher(&t, 1))?,
             pulses: {
-                let keys: &[&'static str] = match cfg.kind {
-                    Kind::Pidrone => &["reset_transform", "toggle_transform"],
-                    Kind::Ardrone => &["takeoff", "land", "reset"],
-                    _ => &[],
-                };
                 let mut v = vec![];
-                for &k in keys {
+                for &k in pulse_keys(cfg.kind) {
                     v.push((k, node.publisher(&topic(k)?, 1)?));
                 }
                 v

@@ -3,7 +3,7 @@
 //! joints, gripper, range, camera, flight state) and obeys what it publishes. `/back/estop`
 //! holds every robot; with test hooks, `/back_sim/control` freezes state, blocks or displaces.
 
-use super::client::{supported, PR2_HEAD_JOINTS, PR2_TORSO_JOINT};
+use super::client::{pulse_keys, supported, AIBO_RANGE_KEYS, PR2_HEAD_JOINTS, PR2_TORSO_JOINT};
 use super::machine_topics::ESTOP_TOPIC;
 use super::msgs::{
     Bool, Empty, Float64, Header, Image, Imu, JointState as JointMsg, Odometry, Pose as PoseMsg, PoseStamped,
@@ -236,11 +236,7 @@ impl Served {
             motors: pub_if(aibo, "motors", 1)?.map(|t| node.subscription(&t, true)).transpose()?,
             aibo_ranges: if aibo {
                 let mut v = vec![];
-                for (sensor, key) in [
-                    (AiboRange::NearSnout, "near_snout"),
-                    (AiboRange::FarSnout, "far_snout"),
-                    (AiboRange::Chest, "chest"),
-                ] {
+                for (sensor, key) in AIBO_RANGE_KEYS {
                     v.push((sensor, node.publisher(&topic(key)?, 1)?));
                 }
                 v
@@ -281,13 +277,8 @@ impl Served {
                 .transpose()?,
             mode: pub_if(cfg.kind == Kind::Pidrone, "mode", 1)?.map(|t| node.subscription(&t, true)).transpose()?,
             pulses: {
-                let keys: &[&'static str] = match cfg.kind {
-                    Kind::Pidrone => &["reset_transform", "toggle_transform"],
-                    Kind::Ardrone => &["takeoff", "land", "reset"],
-                    _ => &[],
-                };
                 let mut v = vec![];
-                for &k in keys {
+                for &k in pulse_keys(cfg.kind) {
                     v.push((k, node.subscription(&topic(k)?, true)?));
                 }
                 v

@@ -8,9 +8,7 @@ use super::handles::SimPart;
 use super::parts::{ArmKind, ArmSim, BaseSim, CameraSim, EeSim, GripperSim, HeadSim, RangeSim, TorsoSim};
 use super::world::{PartModel, RobotId, SimWorld};
 use crate::capability::{
-    CameraModel, Capability, ControlMode, Dof, EStop, EeLimits, LimitedArm, LimitedBase, LimitedEndEffector,
-    LimitedFlight, LimitedGait, LimitedGripper, LimitedHead, LimitedTorso, MovementThresholds, RobotHandles,
-    SpeedLimits,
+    CameraModel, Capability, ControlMode, Dof, EStop, MovementThresholds, RobotHandles, SpeedLimits,
 };
 use crate::config::{Config, Kind, Pr2Part, RobotConfig};
 use crate::kinematics::{isometry_from_pose, solve_from_seeds, IkParams};
@@ -50,7 +48,8 @@ pub fn home(c: &Config) -> Isometry3<f64> {
         .unwrap_or_else(Isometry3::identity)
 }
 
-fn camera(c: &Config, name: &str) -> Option<CameraSim> {
+/// The `[camera]` of a config: its model and hand offset (every backend's camera).
+pub fn camera_model(c: &Config) -> Option<(CameraModel, Isometry3<f64>)> {
     let k = c.camera.clone()?;
     let model = CameraModel {
         width: k.width.unwrap_or(640),
@@ -61,11 +60,16 @@ fn camera(c: &Config, name: &str) -> Option<CameraSim> {
         crop: k.crop.unwrap_or([0.0, 0.0]),
         r: k.r.unwrap_or([[1.0, 0.0], [0.0, 1.0]]),
     };
+    Some((model, k.hand_offset.and_then(|p| isometry_from_pose(&p)).unwrap_or_else(Isometry3::identity)))
+}
+
+fn camera(c: &Config, name: &str) -> Option<CameraSim> {
+    let (model, hand_offset) = camera_model(c)?;
     Some(CameraSim {
         name: name.to_string(),
         model,
-        hand_offset: k.hand_offset.and_then(|p| isometry_from_pose(&p)).unwrap_or_else(Isometry3::identity),
-        rate_hz: k.rate_hz.unwrap_or(30.0),
+        hand_offset,
+        rate_hz: c.camera.as_ref().and_then(|k| k.rate_hz).unwrap_or(30.0),
         subscribed: false,
         next_due: 0.0,
         pending: vec![],
@@ -303,72 +307,10 @@ fn handles(
     head_idx: Option<usize>,
     estop: &Arc<EStop>,
 ) -> RobotHandles {
-    let name = cfg.name().to_string();
-    let part = SimPart::new(world.clone(), idx, &name);
-    let c = &cfg.config;
-    let has = |k| cfg.has(k);
-    let arm: Option<Arc<dyn crate::capability::Arm>> = has(Capability::Arm).then(|| {
-        let limits = crate::capability::Arm::joint_limits(&part);
-        Arc::new(LimitedArm::new(Arc::new(part.clone()), limits, cfg.fence(), estop.clone(), &name))
-            as Arc<dyn crate::capability::Arm>
-    });
-    let flight: Option<Arc<dyn crate::capability::Flight>> = has(Capability::Flight).then(|| {
-        Arc::new(LimitedFlight {
-            inner: Arc::new(part.clone()),
-            estop: estop.clone(),
-            config: name.clone(),
-            requires_arming: c.flight.as_ref().and_then(|f| f.requires_arming).unwrap_or(cfg.kind == Kind::Pidrone),
-        }) as Arc<dyn crate::capability::Flight>
-    });
-    let end_effector: Option<Arc<dyn crate::capability::EndEffector>> = has(Capability::EndEffector).then(|| {
-        Arc::new(LimitedEndEffector::new(
-            Arc::new(part.clone()),
-            arm.clone(),
-            flight.clone(),
-            EeLimits {
-                config: name.clone(),
-                fence: cfg.fence(),
-                min_flight_height: c.flight.as_ref().and_then(|f| f.min_flight_height),
-            },
-            estop.clone(),
-        )) as Arc<dyn crate::capability::EndEffector>
-    });
-    let head: Option<Arc<dyn crate::capability::Head>> = head_idx.map(|h| {
-        Arc::new(LimitedHead { inner: Arc::new(SimPart::new(world.clone(), h, &name)), estop: estop.clone() })
-            as Arc<dyn crate::capability::Head>
-    });
-    RobotHandles {
-        config: Arc::new(cfg.clone()),
-        end_effector,
-        arm,
-        gripper: has(Capability::Gripper).then(|| {
-            Arc::new(LimitedGripper { inner: Arc::new(part.clone()), estop: estop.clone() })
-                as Arc<dyn crate::capability::Gripper>
-        }),
-        range: has(Capability::Range).then(|| Arc::new(part.clone()) as Arc<dyn crate::capability::RangeSensor>),
-        camera: has(Capability::Camera).then(|| Arc::new(part.clone()) as Arc<dyn crate::capability::Camera>),
-        head,
-        base: has(Capability::Base).then(|| {
-            Arc::new(LimitedBase { inner: Arc::new(part.clone()), estop: estop.clone() })
-                as Arc<dyn crate::capability::MobileBase>
-        }),
-        torso: has(Capability::Torso).then(|| {
-            Arc::new(LimitedTorso { inner: Arc::new(part.clone()), estop: estop.clone() })
-                as Arc<dyn crate::capability::Torso>
-        }),
-        gait: has(Capability::Gait).then(|| {
-            Arc::new(LimitedGait {
-                inner: Arc::new(part.clone()),
-                estop: estop.clone(),
-                config: name.clone(),
-                limits: crate::aibo::LIMITS,
-                names: crate::aibo::AIBO_JOINTS,
-                stand: crate::aibo::STAND,
-            }) as Arc<dyn crate::capability::Gait>
-        }),
-        flight,
-        display: (cfg.kind == Kind::Baxter).then(|| Arc::new(part.clone()) as Arc<dyn crate::baxter::Display>),
-        sim: Some(part),
-        estop: estop.clone(),
-    }
+    let part = SimPart::new(world.clone(), idx, cfg.name());
+    let head =
+        head_idx.map(|h| Arc::new(SimPart::new(world.clone(), h, cfg.name())) as Arc<dyn crate::capability::Head>);
+    let mut handles = crate::capability::behind_limiters(cfg, part.clone(), head, estop);
+    handles.sim = Some(part);
+    handles
 }

@@ -298,15 +298,7 @@ impl Camera for SimPart {
             PartModel::Drone(d) => d.camera.as_ref().map(|c| c.model.clone()),
             _ => None,
         })
-        .unwrap_or(CameraModel {
-            width: 0,
-            height: 0,
-            mu: [0.0; 2],
-            kappa: [0.0; 2],
-            center: [0.0; 2],
-            crop: [0.0; 2],
-            r: [[1.0, 0.0], [0.0, 1.0]],
-        })
+        .unwrap_or_else(|_| CameraModel::none())
     }
     fn hand_offset(&self) -> Result<Pose, RobotError> {
         self.camera(|c| c.hand_offset)

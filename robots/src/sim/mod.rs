@@ -12,7 +12,7 @@ mod scene;
 mod world;
 
 pub use aibo::{AiboSim, GaitCommand, IR_LIMITS};
-pub use build::{build, home, thresholds};
+pub use build::{build, camera_model, home, thresholds};
 pub use clock::{SimClock, DT, DT_NS};
 pub use drone::DroneSim;
 pub use handles::SimPart;
