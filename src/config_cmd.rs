@@ -1,6 +1,6 @@
 //! `back config show --robot NAME | --config FILE …`: prints resolved configs, or every error (exit 2).
 
-use back_robots::config::{load_configs, resolve_robot, show, Backend};
+use back_robots::config::{config_sources, load_configs, show, Backend};
 
 const USAGE: &str = "\
 usage: back config show --robot NAME [--backend sim|ros2] [--scene FILE]
@@ -68,25 +68,13 @@ pub fn main(args: &[String]) -> i32 {
             return 2;
         }
     };
-    let mut sources = vec![];
-    for name in &req.robots {
-        match resolve_robot(name) {
-            Ok(s) => sources.extend(s),
-            Err(msg) => {
-                eprintln!("back: {msg}");
-                return 2;
-            }
+    let sources = match config_sources(&req.robots, &req.files) {
+        Ok(s) => s,
+        Err(msg) => {
+            eprintln!("back: {msg}");
+            return 2;
         }
-    }
-    for file in &req.files {
-        match std::fs::read_to_string(file) {
-            Ok(text) => sources.push((file.clone(), text)),
-            Err(e) => {
-                eprintln!("back: {file}: cannot read the file: {e}");
-                return 2;
-            }
-        }
-    }
+    };
     match load_configs(&sources, req.backend, req.scene) {
         Ok(configs) => {
             let shown: Vec<String> = configs.iter().map(|c| format!("# {}\n{}", c.name(), show(c))).collect();

@@ -5,7 +5,7 @@
 use crate::cli::Options;
 use crate::machine::{builtins, prepare};
 use crate::run::read_input;
-use back_robots::config::{load_configs, resolve_robot, Backend};
+use back_robots::config::{config_sources, load_configs, Backend};
 use back_robots::words::{scene_for, Event, RobotSession};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -13,14 +13,7 @@ use std::time::{Duration, Instant};
 
 /// The session the options ask for, or the message and exit status to stop with.
 pub fn session(opts: &Options) -> Result<RobotSession, (String, i32)> {
-    let mut sources = vec![];
-    for name in &opts.robots {
-        sources.extend(resolve_robot(name).map_err(|m| (m, 2))?);
-    }
-    for file in &opts.configs {
-        let text = std::fs::read_to_string(file).map_err(|e| (format!("cannot read `{file}`: {e}"), 2))?;
-        sources.push((file.clone(), text));
-    }
+    let sources = config_sources(&opts.robots, &opts.configs).map_err(|m| (m, 2))?;
     let backend = match opts.backend.as_deref() {
         None => None,
         Some(b) => Some(Backend::parse(b).ok_or((format!("unknown backend `{b}` (expected sim or ros2)"), 2))?),

@@ -3,7 +3,7 @@
 //! Back machine in another process drives it over real DDS. Stops on SIGINT or SIGTERM.
 
 use crate::vision_bridge::VisionRenderer;
-use back_robots::config::{load_configs, resolve_robot};
+use back_robots::config::{config_sources, load_configs};
 use back_robots::ros2::{NetworkChoice, RosNode, SimServer};
 use back_robots::words::scene_for;
 use back_vision::Quality;
@@ -56,25 +56,13 @@ pub fn main(args: &[String]) -> i32 {
             return 2;
         }
     };
-    let mut sources = vec![];
-    for name in &o.robots {
-        match resolve_robot(name) {
-            Ok(s) => sources.extend(s),
-            Err(m) => {
-                eprintln!("back sim: {m}");
-                return 2;
-            }
+    let sources = match config_sources(&o.robots, &o.configs) {
+        Ok(s) => s,
+        Err(m) => {
+            eprintln!("back sim: {m}");
+            return 2;
         }
-    }
-    for file in &o.configs {
-        match std::fs::read_to_string(file) {
-            Ok(text) => sources.push((file.clone(), text)),
-            Err(e) => {
-                eprintln!("back sim: cannot read `{file}`: {e}");
-                return 2;
-            }
-        }
-    }
+    };
     // `back sim` ignores `backend`: it is the robot of every config.
     let configs = match load_configs(&sources, Some(back_robots::config::Backend::Sim), o.scene.clone()) {
         Ok(c) => c,

@@ -12,6 +12,6 @@ mod validate;
 pub use defaults::{default_topics, defaults};
 pub use kinds::{kind_capabilities, Backend, Kind, Pr2Part, RobotConfig};
 pub use schema::*;
-pub use shipped::{resolve_robot, robot_set, robot_sets, shipped_config, SETS_TOML, SHIPPED_CONFIGS};
+pub use shipped::{config_sources, resolve_robot, robot_set, robot_sets, shipped_config, SETS_TOML, SHIPPED_CONFIGS};
 pub use show::show;
 pub use validate::{load_configs, ConfigError};

@@ -38,6 +38,20 @@ pub fn robot_set(name: &str) -> Option<Vec<String>> {
     shipped_config(name).map(|_| vec![name.to_string()])
 }
 
+/// The `(file, text)` sources of `--robot NAME …` (shipped configs) and `--config FILE …` (read
+/// from disk), in that order: what every command that loads configs starts from.
+pub fn config_sources(robots: &[String], files: &[String]) -> Result<Vec<(String, String)>, String> {
+    let mut sources = vec![];
+    for name in robots {
+        sources.extend(resolve_robot(name)?);
+    }
+    for file in files {
+        let text = std::fs::read_to_string(file).map_err(|e| format!("{file}: cannot read the file: {e}"))?;
+        sources.push((file.clone(), text));
+    }
+    Ok(sources)
+}
+
 /// The `(file, text)` sources of `--robot NAME`, files named `configs/<config>.toml`.
 pub fn resolve_robot(name: &str) -> Result<Vec<(String, String)>, String> {
     let unknown = || {
