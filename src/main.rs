@@ -15,6 +15,12 @@ mod vision_bridge;
 
 fn main() {
     let code = match cli::parse(std::env::args().skip(1).collect()) {
+        Ok(cli::Command::Repl(opts) | cli::Command::Run(opts))
+            if !opts.has_robots() && (opts.serve || opts.domain.is_some()) =>
+        {
+            eprintln!("back: --serve and --domain need robot machines (--robot NAME or --config FILE)");
+            2
+        }
         Ok(cli::Command::Repl(opts)) if opts.has_robots() => repl::main(&opts),
         Ok(cli::Command::Run(opts)) if opts.has_robots() => robots::run(&opts),
         Ok(cli::Command::Repl(opts)) => repl::main(&opts),

@@ -198,3 +198,17 @@ fn vision_eval_prints_its_rows_and_writes_them_as_json() {
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o.stderr).contains("unknown tier `medium`"), "{}", text(&o.stderr));
 }
+
+#[test]
+fn ros2_options_without_robots_and_bad_subcommand_arguments_exit_2() {
+    for args in [&["--serve", "-e", "1"][..], &["--domain", "7"], &["--domain", "300", "--robot", "baxter_left"]] {
+        let o = back(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o.stderr));
+        assert_eq!(text(&o.stdout), "", "{args:?}: nothing runs");
+    }
+    for args in [&["sim"][..], &["sim", "--robot", "baxtor"], &["sim", "--bogus"], &["remote"], &["remote", "a", "b"]] {
+        let o = back(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", text(&o.stderr));
+        assert!(!text(&o.stderr).is_empty(), "{args:?} says why");
+    }
+}

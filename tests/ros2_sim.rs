@@ -385,3 +385,16 @@ fn wrist_camera_frames_over_dds_fill_the_vision_stream_with_their_poses() {
     assert!((5..=61).contains(&frames), "{frames} frames in 2 s");
     assert_eq!(out[1], out[2], "the frame's pose is the arm's true pose");
 }
+
+#[test]
+fn an_ardrone_takes_off_moves_and_lands_over_dds() {
+    let domain = test_domain().to_string();
+    let _sim = sim("ardrone", &domain, false);
+    let program = "arDroneTakeoff flightState print 1.0 setGridSize xUp waitUntilAtCurrentPosition arDroneLand \
+         flightState print truePose print";
+    let (ok, out, err) = run(&["--robot", "ardrone", "--backend", "ros2", "--domain", &domain], program);
+    assert!(ok, "{out:?}\n{err}");
+    assert_eq!(out[0], "FLYING", "{out:?}");
+    let landed = numbers(&out[2]);
+    assert!((landed[0] - 1.0).abs() < 0.03 && landed[1].abs() < 0.03 && landed[2].abs() < 0.03, "{out:?}");
+}
