@@ -35,14 +35,11 @@ fn main() {
         Ok(cli::Command::Remote(args)) => remote::main(&args),
         #[cfg(feature = "ros2")]
         Ok(cli::Command::Sim(args)) => sim_cmd::main(&args),
+
         #[cfg(not(feature = "ros2"))]
-        Ok(cli::Command::Sim(_)) => {
-            eprintln!("back: `sim` needs `back` built with the `ros2` feature");
-            2
-        }
-        #[cfg(not(feature = "ros2"))]
-        Ok(cli::Command::Remote(_)) => {
-            eprintln!("back: `remote` needs `back` built with the `ros2` feature");
+        Ok(cli::Command::Remote(args) | cli::Command::Sim(args)) => {
+            let _ = args;
+            eprintln!("back: `sim` and `remote` need `back` built with the `ros2` feature");
             2
         }
         Ok(cli::Command::Reserved(name)) => {
