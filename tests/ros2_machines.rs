@@ -155,3 +155,20 @@ fn an_estop_in_one_process_stops_the_machines_of_another() {
     assert!(refused.is_some(), "{seen:?}");
     drop(lrx);
 }
+
+#[test]
+fn a_send_waiting_for_its_route_parks_only_its_own_machine() {
+    let d = test_domain().to_string();
+    let program = "\"0.5 waitForSeconds \\\"right ran\\\" print\" \"baxter_right\" sendProgram \"xUp\" \"nobody_here\" sendProgram";
+    let out = Command::new(env!("CARGO_BIN_EXE_back"))
+        .args(["--robot", "baxter", "--serve", "--domain", &d, "-e", program])
+        .env("HOME", std::env::temp_dir())
+        .stdin(Stdio::null())
+        .output()
+        .expect("back runs");
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    // baxter_left waits up to 2 s for a subscriber that never comes; baxter_right runs meanwhile.
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("`sendProgram`: nobody subscribes to /back/nobody_here/program"), "{stderr}");
+    assert!(stdout.contains("right ran"), "the other machine was frozen: {stdout}");
+}

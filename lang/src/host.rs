@@ -14,9 +14,19 @@ pub struct Mail {
     pub text: String,
 }
 
-/// Routes texts to machines that are not in this process (robots.md: ROS 2). Returns an error
-/// message suffix when it cannot deliver either.
-pub type RemoteRoute = Box<dyn Fn(&str, &str, &str) -> Result<(), String> + Send + Sync>;
+/// What became of a text sent to a machine.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Delivery {
+    /// In the machine's mailbox, or sent on its way to another process.
+    Sent,
+    /// Not yet: the route to another process is still being set up. Ask again later with the
+    /// same text; the route gives up with an error when it has waited long enough.
+    NotYet,
+}
+
+/// Routes texts to machines that are not in this process (robots.md: ROS 2). Returns the error
+/// message when it cannot deliver either, and must not block: `NotYet` keeps the sender waiting.
+pub type RemoteRoute = Box<dyn Fn(&str, &str, &str) -> Result<Delivery, String> + Send + Sync>;
 
 /// Mailboxes of every machine of a host, shared by those machines.
 #[derive(Default)]
@@ -49,11 +59,11 @@ impl PostOffice {
     }
 
     /// Queues `text` for machine `to`; the error is the message of §5.2.
-    pub fn send(&self, from: &str, to: &str, text: &str) -> Result<(), String> {
+    pub fn send(&self, from: &str, to: &str, text: &str) -> Result<Delivery, String> {
         if let Ok(mut b) = self.boxes.lock() {
             if let Some(q) = b.get_mut(to) {
                 q.push_back(Mail { from: from.to_string(), text: text.to_string() });
-                return Ok(());
+                return Ok(Delivery::Sent);
             }
         }
         if let Ok(r) = self.remote.lock() {

@@ -17,7 +17,7 @@ pub mod vm;
 pub use dictionary::{intern, symbol_name, Builtins, Spelling, SymbolId, WordDef, WordId};
 pub use error::{CompileError, CompileErrorKind, Error, RuntimeError};
 pub use facade::{builtins_with, core_builtins, disassemble_program};
-pub use host::{Host, HostEvent, Mail, PostOffice};
+pub use host::{Delivery, Host, HostEvent, Mail, PostOffice};
 pub use pack::{Ctx, Extensions, Prim, Registry, RegistryError, WordPack};
 pub use span::{Location, Source, Span};
 pub use value::{Compound, Thread, Value};

@@ -549,7 +549,7 @@ impl<'a> Ctx<'a> {
     }
 
     /// Queues program text for the machine `to` (§8); an error names the unknown machine.
-    pub fn send_program(&mut self, text: &str, to: &str) -> Result<(), String> {
+    pub fn send_program(&mut self, text: &str, to: &str) -> Result<crate::host::Delivery, String> {
         self.m.post.send(&self.m.name, to, text)
     }
 

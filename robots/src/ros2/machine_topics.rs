@@ -139,6 +139,8 @@ pub struct RemoteMachines {
     node: RosNode,
     senders: Mutex<HashMap<String, Publisher<StringMsg>>>,
     watches: Mutex<HashMap<String, Watch>>,
+    /// Since when a send to each machine has waited for its route.
+    waiting: Mutex<HashMap<String, Instant>>,
 }
 
 /// How long a sender waits for a subscriber on a program topic (§2.3).
@@ -146,7 +148,12 @@ pub const MATCH_WAIT: Duration = Duration::from_secs(2);
 
 impl RemoteMachines {
     pub fn new(node: RosNode) -> RemoteMachines {
-        RemoteMachines { node, senders: Mutex::new(HashMap::new()), watches: Mutex::new(HashMap::new()) }
+        RemoteMachines {
+            node,
+            senders: Mutex::new(HashMap::new()),
+            watches: Mutex::new(HashMap::new()),
+            waiting: Mutex::new(HashMap::new()),
+        }
     }
 
     fn watch<T>(&self, name: &str, f: impl FnOnce(&mut Watch) -> T) -> Result<T, String> {
@@ -160,9 +167,11 @@ impl RemoteMachines {
         Ok(f(watch))
     }
 
-    /// Publishes `text` on `/back/<to>/program`, first waiting up to 2 s for a subscriber; the
-    /// error is the message of §2.3.
-    pub fn send(&self, to: &str, text: &str) -> Result<(), String> {
+    /// Publishes `text` on `/back/<to>/program` once a subscriber matches, without blocking:
+    /// `Ok(false)` (not yet) until then, and until the receiver's first state, whose count the
+    /// send must exceed, or 2 s; `Ok(true)` once sent; after 2 s without a subscriber, the error
+    /// of §2.3.
+    pub fn send(&self, to: &str, text: &str) -> Result<bool, String> {
         let topic = machine_topic(to, "program");
         let mut senders = self.senders.lock().map_err(|_| "the sender table is poisoned".to_string())?;
         if !senders.contains_key(to) {
@@ -172,18 +181,25 @@ impl RemoteMachines {
         let publisher = senders.get(to).ok_or("the sender table lost an entry")?;
         // Watch the receiver's state from before the send, so its idle test can tell that the
         // program arrived.
-        self.watch(to, |_| ())?;
-        let started = Instant::now();
-        if !self.node.wait_for_subscriber(publisher, MATCH_WAIT) {
-            return Err(format!("`sendProgram`: nobody subscribes to {topic}"));
+        let seen_state = self.watch(to, |w| w.latest.is_some())?;
+        let mut waiting = self.waiting.lock().map_err(|_| "the sender table is poisoned".to_string())?;
+        let since = *waiting.entry(to.to_string()).or_insert_with(Instant::now);
+        let matched = self.node.subscribers(publisher) > 0;
+        if !matched {
+            if since.elapsed() >= MATCH_WAIT {
+                waiting.remove(to);
+                return Err(format!("`sendProgram`: nobody subscribes to {topic}"));
+            }
+            return Ok(false);
         }
-        // A first state, if the receiver sends one soon: its count is what the send must exceed.
-        while self.watch(to, |w| w.latest.is_none())? && started.elapsed() < MATCH_WAIT {
-            std::thread::sleep(Duration::from_millis(10));
+        if !seen_state && since.elapsed() < MATCH_WAIT {
+            return Ok(false);
         }
+        waiting.remove(to);
         self.watch(to, |w| w.sent_at = Some(w.latest.as_ref().map_or(0, |s| s.received_programs)))?;
         publisher
             .publish(StringMsg { data: text.to_string() })
+            .map(|_| true)
             .map_err(|e| format!("`sendProgram`: cannot publish on {topic}: {e:?}"))
     }
 

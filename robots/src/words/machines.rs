@@ -4,7 +4,7 @@
 use super::wait::{self, Wait};
 use super::{fail, w, Needs, RobotRef, RobotWord};
 use crate::capability::RobotError;
-use back_lang::{Ctx, RuntimeError, Value};
+use back_lang::{Ctx, Delivery, RuntimeError, Value};
 
 const ANY: Needs = Needs::Robot;
 
@@ -41,8 +41,14 @@ pub const WORDS: &[RobotWord] = &[
         let Some(other) = other else {
             return Err(c.error(format!("config `{}` has no other_arm", r.borrow().name())));
         };
-        send(c, r, &text, &other)?;
-        c.drop_args(1);
+        match send(c, r, &text, &other)? {
+            Delivery::Sent => c.drop_args(1),
+            // The other arm is in another process and its route is being set up.
+            Delivery::NotYet => {
+                let t = c.now() + 0.01;
+                c.wait(1, Some(t));
+            }
+        }
         Ok(())
     }),
     w(
@@ -73,7 +79,7 @@ pub const WORDS: &[RobotWord] = &[
 ];
 
 /// Queues a program for another machine, with the §2.3 error.
-fn send(ctx: &mut Ctx, robot: &RobotRef, text: &str, to: &str) -> Result<(), RuntimeError> {
+fn send(ctx: &mut Ctx, robot: &RobotRef, text: &str, to: &str) -> Result<Delivery, RuntimeError> {
     let messaging = robot.borrow().shared.messaging_on();
     ctx.send_program(text, to).map_err(|m| {
         if messaging {

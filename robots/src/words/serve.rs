@@ -6,7 +6,7 @@
 use super::state::RobotRef;
 use crate::kinematics::pose_from_isometry;
 use crate::ros2::{EStopTopic, MachineState, MachineTopics, Pose as PoseMsg, RemoteMachines, RosNode, Time};
-use back_lang::{PostOffice, Value, Vm};
+use back_lang::{Delivery, PostOffice, Value, Vm};
 use std::io::Write;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -74,7 +74,9 @@ impl Serve {
         }
         let remote = Arc::new(RemoteMachines::new(node.clone()));
         let route = remote.clone();
-        post.set_remote(Box::new(move |_, to, text| route.send(to, text)));
+        post.set_remote(Box::new(move |_, to, text| {
+            route.send(to, text).map(|sent| if sent { Delivery::Sent } else { Delivery::NotYet })
+        }));
         let estop = EStopTopic::new(&node)?;
         Ok(Serve { node, machines: served, estop, remote, next_state: Instant::now() })
     }

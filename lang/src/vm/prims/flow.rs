@@ -130,7 +130,13 @@ fn send_program(ctx: &mut Ctx) -> Result<(), RuntimeError> {
         };
         Some((text, to))
     })?;
-    ctx.send_program(&text, &to).map_err(RuntimeError::new)?;
-    ctx.drop_args(2);
+    match ctx.send_program(&text, &to).map_err(RuntimeError::new)? {
+        crate::host::Delivery::Sent => ctx.drop_args(2),
+        // A route to another process is being set up: ask again next tick, keeping the args.
+        crate::host::Delivery::NotYet => {
+            let t = ctx.now() + 0.01;
+            ctx.wait(2, Some(t));
+        }
+    }
     Ok(())
 }
