@@ -18,6 +18,8 @@ use std::time::{Duration, Instant};
 
 /// How long a line waits for a state that counts it (§8.5).
 const STATE_WAIT: Duration = Duration::from_secs(2);
+/// How long the client waits at start for the machine's word list.
+const WORDS_WAIT: Duration = Duration::from_millis(2500);
 /// How long the client waits at start for the machine's program subscriber.
 const FIND_WAIT: Duration = Duration::from_secs(10);
 
@@ -127,11 +129,14 @@ pub fn main(args: &[String]) -> i32 {
                 show(&p2, lines.into_iter().map(|m| m.data + "\n").collect());
             }
             let (got, _) = drain(&states, "state");
-            if let (Some(s), Ok(mut h)) = (got.into_iter().last(), h2.lock()) {
-                if !s.words.is_empty() {
-                    h.words = s.words.clone();
+            if let Ok(mut h) = h2.lock() {
+                // Word lists come in some states only: keep the newest one of the batch.
+                for s in got {
+                    if !s.words.is_empty() {
+                        h.words = s.words.clone();
+                    }
+                    h.state = Some(s);
                 }
-                h.state = Some(s);
             }
             std::thread::sleep(Duration::from_millis(5));
         }
@@ -149,9 +154,11 @@ pub fn main(args: &[String]) -> i32 {
     let flag = ctrl_c.clone();
     let _ = ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed));
     let count = |h: &Arc<Mutex<Heard>>| h.lock().ok().and_then(|h| h.state.as_ref().map(|s| s.received_programs));
-    // A first state, so the first line's count has something to exceed.
+    // A first state, so the first line's count has something to exceed, and the word list
+    // (it comes at least once a second) for completion.
     let started = Instant::now();
-    while count(&heard).is_none() && started.elapsed() < STATE_WAIT {
+    let ready = |h: &Arc<Mutex<Heard>>| h.lock().is_ok_and(|h| h.state.is_some() && !h.words.is_empty());
+    while !ready(&heard) && started.elapsed() < WORDS_WAIT {
         std::thread::sleep(Duration::from_millis(10));
     }
     let prompt = format!("{name}@remote> ");

@@ -546,3 +546,40 @@ fn robot_machines_name_the_prompt_switch_with_machine_and_ctrl_c_is_the_estop() 
     r.run("estopReset 0 simBlock 1", "1");
     r.ctrl_d_exits_0();
 }
+
+// ROS 2 -----------------------------------------------------------------------------------------
+
+#[cfg(feature = "ros2")]
+#[test]
+fn back_remote_completes_words_from_the_remote_machine() {
+    let home = Home::new("remote");
+    let domain = back_robots::ros2::test_domain().to_string();
+    let mut served = Command::new(env!("CARGO_BIN_EXE_back"))
+        .args(["--robot", "baxter_left", "--serve", "--domain", &domain])
+        .env("HOME", &home.0)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("a served machine");
+    let mut r = Repl::start_with(&home.0, &["remote", "baxter_left", "--domain", &domain], "baxter_left@remote> ");
+    // A builtin of the remote machine.
+    r.keys("0.02 setGridSize xU\t");
+    r.expect("xUp");
+    r.line("");
+    r.expect("stack:");
+    r.prompt();
+    // A variable made over there: its name comes back in the state's word list.
+    r.line("5 \"remoteVariable\" store");
+    r.expect("stack:");
+    r.prompt();
+    std::thread::sleep(Duration::from_millis(300));
+    r.keys("remoteVar\t");
+    r.expect("remoteVariable");
+    r.line("");
+    r.expect("stack: 5");
+    r.prompt();
+    r.line(":quit");
+    let _ = served.kill();
+    let _ = served.wait();
+}

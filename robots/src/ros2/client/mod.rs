@@ -122,7 +122,7 @@ struct LinkState {
     // state from before the robot obeyed is ignored for a moment, so `armMotors takeoff`
     // works in one line).
     flight: Option<(Instant, FlightState)>,
-    flight_left: Option<(FlightState, Instant)>,
+    flight_left: Vec<(FlightState, Instant)>,
     transform_on: bool,
     // Camera.
     camera: Option<CameraState>,
@@ -160,8 +160,9 @@ struct CameraState {
     latest: Option<Arc<Frame>>,
 }
 
-/// How long a flight state from before a command counts as an echo.
-const FLIGHT_ECHO: std::time::Duration = std::time::Duration::from_millis(500);
+/// How long a flight state from before a command counts as an echo (until the robot reports
+/// another state, or this long: a refused command shows after it).
+const FLIGHT_ECHO: std::time::Duration = std::time::Duration::from_secs(2);
 
 /// Frames kept for a subscriber that has not taken them (about 10 s at 30 Hz).
 const FRAME_QUEUE: usize = 300;
@@ -509,7 +510,7 @@ impl Ros2Link {
             gripper_scale,
             nod_until: None,
             flight: None,
-            flight_left: None,
+            flight_left: vec![],
             // The sim and the PiDrone start in position hold.
             transform_on: true,
             camera,
@@ -657,9 +658,10 @@ impl Ros2Link {
             if let Some(m) = msgs.last() {
                 match parse_flight_state(&m.data) {
                     Some(f) => {
-                        let echo = s.flight_left.is_some_and(|(left, at)| f == left && at.elapsed() < FLIGHT_ECHO);
+                        s.flight_left.retain(|(_, at)| at.elapsed() < FLIGHT_ECHO);
+                        let echo = s.flight_left.iter().any(|(left, _)| f == *left);
                         if !echo {
-                            s.flight_left = None;
+                            s.flight_left.clear();
                             s.flight = Some((Instant::now(), f));
                         } else if let Some((_, f)) = s.flight {
                             // Still fresh: the robot is talking.

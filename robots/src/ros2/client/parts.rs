@@ -399,7 +399,9 @@ impl Ros2Part {
             }
             if let Some((at, before)) = s.flight {
                 if before != next {
-                    s.flight_left = Some((before, Instant::now()));
+                    // Every state left behind in the last moment is an echo (`armMotors takeoff`
+                    // leaves DISARMED and ARMED behind at once).
+                    s.flight_left.push((before, Instant::now()));
                     s.flight = Some((at, next));
                 }
             }
