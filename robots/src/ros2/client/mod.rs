@@ -106,6 +106,9 @@ struct LinkState {
     // Gripper: position %, velocity %/s, when; the last command.
     gripper: Option<(Instant, f64, f64, f64)>,
     gripper_last_command: Option<f64>,
+    /// A gripper command the robot has not answered yet (native target, when sent): the fingers
+    /// count as moving until a sample shows them moving or at the target, at most 2 s.
+    gripper_pending: Option<(f64, Instant)>,
     // Range.
     range: Option<(Instant, f64, RangeReading)>,
     out_of_range_value: f64,
@@ -500,6 +503,7 @@ impl Ros2Link {
             mode: ControlMode::Pose,
             gripper: None,
             gripper_last_command: None,
+            gripper_pending: None,
             range: None,
             out_of_range_value: c.range.as_ref().and_then(|r| r.out_of_range_value).unwrap_or(65.535),
             head_pan: None,
@@ -642,6 +646,11 @@ impl Ros2Link {
                 let p = m.position.first().copied().unwrap_or(0.0);
                 let v = m.velocity.first().copied().unwrap_or(0.0);
                 s.gripper = Some((Instant::now(), now, p, v));
+                if s.gripper_pending
+                    .is_some_and(|(target, _)| v.abs() > 1e-9 || (p - target).abs() * s.gripper_scale < 0.5)
+                {
+                    s.gripper_pending = None;
+                }
             }
         }
         if let Some(sub) = &self.range {

@@ -3,6 +3,9 @@
 
 use super::*;
 
+/// How long an unanswered gripper command keeps the fingers "moving" (robot latency).
+const GRIPPER_ANSWER: std::time::Duration = std::time::Duration::from_secs(2);
+
 impl Ros2Part {
     fn with<R>(&self, f: impl FnOnce(&mut LinkState) -> Result<R, RobotError>) -> Result<R, RobotError> {
         let mut s = lock(&self.state)?;
@@ -185,6 +188,7 @@ impl Gripper for Ros2Part {
         self.with(|s| {
             s.gripper_last_command = Some(percent);
             let native = percent / s.gripper_scale;
+            s.gripper_pending = Some((native, Instant::now()));
             s.outbox.push(Command::Gripper(native));
             Ok(())
         })
@@ -202,7 +206,8 @@ impl Gripper for Ros2Part {
             s.fresh("gripper_state", at)?;
             let (_, stamp, native, velocity) = s.gripper.ok_or_else(|| s.no_state())?;
             let position = native * s.gripper_scale;
-            let moving = velocity.abs() > 1e-6;
+            let answered = s.gripper_pending.is_none_or(|(_, at)| at.elapsed() >= GRIPPER_ANSWER);
+            let moving = velocity.abs() > 1e-9 || !answered;
             let closed = s.gripper_last_command.is_some_and(|c| c < 50.0);
             Ok(Stamped {
                 stamp,
