@@ -1,7 +1,7 @@
-//! Robot word packs, the simulator and the ROS 2 backend (robots.md). Built so far: the
-//! kinematics of the arms (chains, forward kinematics, damped-least-squares IK), the arm data
-//! of Baxter and the PR2, the shared movement pieces (error type, fence, setpoint integrator,
-//! movement state machine) and the scene files; the rest arrives with the robots issue.
+//! Robot word packs, the simulator and the ROS 2 backend (robots.md): capability traits behind
+//! one limiter chain, configs, kinematics, the simulated world, the Baxter, Aibo, drone and PR2
+//! packs, and (feature `ros2`) the DDS participant, messages, machine topics, the ROS 2 backend
+//! of every capability and `back sim`'s server.
 
 pub mod aibo;
 pub mod baxter;

@@ -21,7 +21,7 @@ impl back_lang::Clock for SimClock {
 /// Why a session could not start.
 #[derive(Debug)]
 pub enum SessionError {
-    /// Only the simulator exists in this build.
+    /// A backend could not start (a ROS 2 participant or topic), or is not in this build.
     Backend(String),
     Machine(String, Error),
 }
@@ -112,7 +112,8 @@ pub fn prelude(kind: Kind) -> Option<(&'static str, &'static str)> {
 }
 
 impl RobotSession {
-    /// Machines for validated `configs` on `scene` (sim backends only in this build).
+    /// Machines for validated `configs` on `scene`: sim configs on the simulator, ros2 configs on
+    /// the ROS 2 backend (one node for the process).
     pub fn new(
         builtins: Arc<Builtins>,
         configs: &[RobotConfig],
