@@ -106,10 +106,10 @@ fn a_killed_sim_is_reported_stale_and_the_machine_commands_nothing_further() {
     sim.kill();
     let stale = wait_line(&rx, "robot commanded to stop", Duration::from_secs(5), &mut seen);
     let stale = stale.unwrap_or_else(|| panic!("no stale notice: {seen:?}"));
-    // state_timeout_s is 0.5 s; the notice comes within a tick or two of it (and the REPL's
-    // own output path).
+    // state_timeout_s is 0.5 s after the last state: the notice comes within it, a tick or two
+    // and the REPL's own output path (a starved sim may have gone quiet before the kill).
     let after = stale.duration_since(killed);
-    assert!(after >= Duration::from_millis(450) && after < Duration::from_millis(1500), "stale after {after:?}");
+    assert!(after < Duration::from_millis(1500), "stale after {after:?}");
     // The one stop command went out; from then on nothing.
     std::thread::sleep(Duration::from_millis(200));
     drain(&targets, "target_pose");
