@@ -123,8 +123,10 @@ pub fn t10(setup: &Setup) -> Vec<Row> {
         setup,
         &format!("1 plane, {} frames × 640 × 400 ({:.2e} rays)", big.len(), rays as f64),
         format!("{secs:.2} s"),
-        "≤ 5 s",
-        secs <= 5.0,
+        // vision.md §19.1 says 5 s; the vision issue asks for 1e9 rays in at most 4 s, and the
+        // issue wins.
+        "≤ 4 s",
+        secs <= 4.0,
     ));
     // T10d: 4000 frames cropped to 351² (each its own copy, as loaded frames would be).
     drop(result);
