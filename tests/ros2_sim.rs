@@ -7,7 +7,7 @@
 mod ros2_common;
 
 use back_robots::ros2::{drain, test_domain, JointState, PoseStamped, StringMsg, CONTROL_TOPIC};
-use ros2_common::{wait_line, Back, Peer};
+use ros2_common::{collect, wait_line, Back, Peer};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -311,21 +311,9 @@ fn the_aibo_walks_turns_and_sends_its_joints_over_dds() {
     let program = "dogMotorsOn dogStandUp dogComeToStop 0.25 dogWalkMeters dogWaitUntilGaitDone \
          1.5707963267949 dogTurnRadians dogWaitUntilGaitDone 45 dogHeadPanTo dogSendMotorState dogComeToStop \
          dogBodyPose print dogDistanceFarSnout print";
-    // Collected while the client runs: a reader forgets a writer's samples once its
-    // participant is gone.
-    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    let stop2 = stop.clone();
-    let collector = std::thread::spawn(move || {
-        let mut all = vec![];
-        while !stop2.load(std::sync::atomic::Ordering::Relaxed) {
-            all.extend(drain(&joints, "joint_command").0);
-            std::thread::sleep(Duration::from_millis(10));
-        }
-        all
-    });
+    let joints = collect(joints);
     let (ok, remote, err) = run(&["--robot", "aibo", "--backend", "ros2", "--domain", &d], program);
-    stop.store(true, std::sync::atomic::Ordering::Relaxed);
-    let sent = collector.join().expect("the collector ends");
+    let sent = joints.finish();
     assert!(ok, "{remote:?}\n{err}");
     let (ok, local, err) = run(&["--robot", "aibo", "--fast"], program);
     assert!(ok, "{local:?}\n{err}");
@@ -350,21 +338,11 @@ fn baxters_lights_and_face_go_out_on_their_topics() {
         peer.node.subscription::<back_robots::ros2::Float32>("/robot/sonar/head_sonar/lights/set_red_level", true);
     let face = peer.node.subscription::<back_robots::ros2::Image>("/robot/xdisplay", true);
     let (red, face) = (red.expect("subscription"), face.expect("subscription"));
-    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    let stop2 = stop.clone();
-    let collector = std::thread::spawn(move || {
-        let (mut reds, mut faces) = (vec![], vec![]);
-        while !stop2.load(std::sync::atomic::Ordering::Relaxed) {
-            reds.extend(drain(&red, "red").0.into_iter().map(|m| m.data));
-            faces.extend(drain(&face, "face").0.into_iter().map(|m| (m.width, m.height, m.encoding, m.data.len())));
-            std::thread::sleep(Duration::from_millis(10));
-        }
-        (reds, faces)
-    });
+    let (red, face) = (collect(red), collect(face));
     let program = "0.5 waitForSeconds 50 setRedHalo happyFace 0.5 waitForSeconds \"shown\" print";
     let (ok, out, err) = run(&["--robot", "baxter_left", "--backend", "ros2", "--domain", &d], program);
-    stop.store(true, std::sync::atomic::Ordering::Relaxed);
-    let (reds, faces) = collector.join().expect("collector");
+    let reds: Vec<f32> = red.finish().into_iter().map(|m| m.data).collect();
+    let faces: Vec<_> = face.finish().into_iter().map(|m| (m.width, m.height, m.encoding, m.data.len())).collect();
     assert!(ok && out == ["shown"], "{out:?}\n{err}");
     assert_eq!(reds, [50.0]);
     assert_eq!(faces, [(1024, 600, "bgr8".to_string(), 1024 * 600 * 3)]);

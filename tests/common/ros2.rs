@@ -162,3 +162,33 @@ pub fn wait_line(rx: &Receiver<String>, text: &str, limit: Duration, seen: &mut 
     }
     None
 }
+
+/// What a subscription hears, collected on a thread until `finish`: a reader forgets a writer's
+/// samples once its participant has gone, so a short-lived `back` process must be heard while
+/// it runs.
+pub struct Collector<M> {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    thread: std::thread::JoinHandle<Vec<M>>,
+}
+
+pub fn collect<M: back_robots::ros2::RosMessage>(sub: Subscription<M>) -> Collector<M> {
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let stop2 = stop.clone();
+    let thread = std::thread::spawn(move || {
+        let mut all = vec![];
+        while !stop2.load(std::sync::atomic::Ordering::Relaxed) {
+            all.extend(drain(&sub, "collected").0);
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        all
+    });
+    Collector { stop, thread }
+}
+
+impl<M> Collector<M> {
+    /// Everything heard so far, oldest first.
+    pub fn finish(self) -> Vec<M> {
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        self.thread.join().expect("the collector ends")
+    }
+}

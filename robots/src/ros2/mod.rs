@@ -10,9 +10,9 @@ mod participant;
 mod server;
 
 pub use backend::build as build_backend;
-pub use client::{parse_flight_state, supported, Ros2Link, Ros2Part};
+pub use client::{parse_flight_state, Ros2Link, Ros2Part};
 pub use machine_topics::{drain, machine_topic, EStopTopic, MachineTopics, RemoteMachines, ESTOP_TOPIC, MATCH_WAIT};
 pub use msgs::*;
-pub use participant::{participant_builder, ros_name, test_domain, valid_topic, NetworkChoice, RosNode, RosResult};
+pub use participant::{participant_builder, ros_name, test_domain, NetworkChoice, RosNode, RosResult};
 pub use ros2_client::{MessageInfo, Publisher, Subscription};
 pub use server::{SimServer, CONTROL_TOPIC};

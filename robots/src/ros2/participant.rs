@@ -182,8 +182,3 @@ pub fn ros_name(topic: &str) -> RosResult<Name> {
     let ns = if ns.is_empty() { "/" } else { ns };
     Name::new(ns, base).map_err(|e| format!("`{topic}` is not a valid ROS 2 topic name: {e:?}"))
 }
-
-/// Whether `topic` is a topic name ROS 2 accepts (`/` separated `[A-Za-z0-9_]` parts).
-pub fn valid_topic(topic: &str) -> bool {
-    topic.starts_with('/') && ros_name(topic).is_ok()
-}

@@ -3,7 +3,7 @@
 //! joints, gripper, range, camera, flight state) and obeys what it publishes. `/back/estop`
 //! holds every robot; with test hooks, `/back_sim/control` freezes state, blocks or displaces.
 
-use super::client::{pulse_keys, supported, AIBO_RANGE_KEYS, PR2_HEAD_JOINTS, PR2_TORSO_JOINT};
+use super::client::{pulse_keys, AIBO_RANGE_KEYS, PR2_HEAD_JOINTS, PR2_TORSO_JOINT};
 use super::machine_topics::ESTOP_TOPIC;
 use super::msgs::{
     Bool, Empty, Float64, Header, Image, Imu, JointState as JointMsg, Odometry, Pose as PoseMsg, PoseStamped,
@@ -24,7 +24,6 @@ pub const CONTROL_TOPIC: &str = "/back_sim/control";
 struct Served {
     handles: RobotHandles,
     part: usize,
-    kind: Kind,
     frame: &'static str,
     pose: Option<Publisher<PoseStamped>>,
     odom: Option<Publisher<Odometry>>,
@@ -68,13 +67,6 @@ pub struct SimServer {
 impl SimServer {
     /// A world for `configs` on `scene`, and their topics on `node`.
     pub fn new(node: RosNode, configs: &[RobotConfig], scene: Scene, test_hooks: bool) -> RosResult<SimServer> {
-        if let Some(c) = configs.iter().find(|c| !supported(c.kind)) {
-            return Err(format!(
-                "{}: `back sim` serves every kind but the aibo; the ROS 2 topics of kind {} are not built yet",
-                c.file,
-                c.kind.name()
-            ));
-        }
         // `back sim` is the robot: it ignores `backend` and simulates every config.
         let sims: Vec<RobotConfig> = configs
             .iter()
@@ -203,7 +195,8 @@ impl Served {
         let g = cfg.config.gripper.clone().unwrap_or_default();
         let gripper_scale =
             if g.native_unit.as_deref() == Some("metres") { 100.0 / g.max_opening_m.unwrap_or(0.086) } else { 1.0 };
-        let pub_if = |on: bool, key: &str, _depth: usize| -> RosResult<Option<String>> {
+        // The topic of `key` when this config has it.
+        let topic_if = |on: bool, key: &str| -> RosResult<Option<String>> {
             if on {
                 topic(key).map(Some)
             } else {
@@ -221,19 +214,18 @@ impl Served {
         };
         Ok(Served {
             part,
-            kind: cfg.kind,
             frame: if baxter { "base" } else { "odom" },
-            pose: pub_if(baxter || drone, if baxter { "endpoint_pose" } else { "pose" }, 1)?
+            pose: topic_if(baxter || drone, if baxter { "endpoint_pose" } else { "pose" })?
                 .map(|t| node.publisher(&t, 1))
                 .transpose()?,
-            odom: pub_if(pr2_base, "odom", 1)?.map(|t| node.publisher(&t, 1)).transpose()?,
-            cmd_vel: pub_if(pr2_base || aibo, "cmd_vel", 1)?.map(|t| node.subscription(&t, true)).transpose()?,
-            torso_command: pub_if(part_kind == Some(Pr2Part::Torso), "torso_command", 1)?
+            odom: topic_if(pr2_base, "odom")?.map(|t| node.publisher(&t, 1)).transpose()?,
+            cmd_vel: topic_if(pr2_base || aibo, "cmd_vel")?.map(|t| node.subscription(&t, true)).transpose()?,
+            torso_command: topic_if(part_kind == Some(Pr2Part::Torso), "torso_command")?
                 .map(|t| node.subscription(&t, true))
                 .transpose()?,
             gripper_scale,
             part_kind,
-            motors: pub_if(aibo, "motors", 1)?.map(|t| node.subscription(&t, true)).transpose()?,
+            motors: topic_if(aibo, "motors")?.map(|t| node.subscription(&t, true)).transpose()?,
             aibo_ranges: if aibo {
                 let mut v = vec![];
                 for (sensor, key) in AIBO_RANGE_KEYS {
@@ -243,39 +235,39 @@ impl Served {
             } else {
                 vec![]
             },
-            imu: pub_if(aibo, "imu", 1)?.map(|t| node.publisher(&t, 1)).transpose()?,
-            joint_states: pub_if(baxter || aibo || (cfg.kind == Kind::Pr2 && !pr2_base), "joint_states", 1)?
+            imu: topic_if(aibo, "imu")?.map(|t| node.publisher(&t, 1)).transpose()?,
+            joint_states: topic_if(baxter || aibo || (cfg.kind == Kind::Pr2 && !pr2_base), "joint_states")?
                 .map(|t| node.publisher(&t, 8))
                 .transpose()?,
-            gripper_state: pub_if(has(Capability::Gripper), "gripper_state", 1)?
+            gripper_state: topic_if(has(Capability::Gripper), "gripper_state")?
                 .map(|t| node.publisher(&t, 1))
                 .transpose()?,
             range,
-            camera: pub_if(has(Capability::Camera), "camera", 1)?.map(|t| node.publisher(&t, 2)).transpose()?,
-            flight_state: pub_if(drone, "state", 1)?.map(|t| node.publisher(&t, 1)).transpose()?,
-            target_pose: pub_if(baxter || pr2_arm || cfg.kind == Kind::Pidrone, "target_pose", 1)?
+            camera: topic_if(has(Capability::Camera), "camera")?.map(|t| node.publisher(&t, 2)).transpose()?,
+            flight_state: topic_if(drone, "state")?.map(|t| node.publisher(&t, 1)).transpose()?,
+            target_pose: topic_if(baxter || pr2_arm || cfg.kind == Kind::Pidrone, "target_pose")?
                 .map(|t| node.subscription(&t, true))
                 .transpose()?,
-            target_plain: pub_if(cfg.kind == Kind::Ardrone, "target_pose", 1)?
+            target_plain: topic_if(cfg.kind == Kind::Ardrone, "target_pose")?
                 .map(|t| node.subscription(&t, true))
                 .transpose()?,
-            joint_command: pub_if(has(Capability::Arm) || aibo, "joint_command", 1)?
+            joint_command: topic_if(has(Capability::Arm) || aibo, "joint_command")?
                 .map(|t| node.subscription(&t, true))
                 .transpose()?,
-            speed_ratio: pub_if(baxter, "speed_ratio", 1)?.map(|t| node.subscription(&t, true)).transpose()?,
-            gripper_command: pub_if(has(Capability::Gripper), "gripper_command", 1)?
+            speed_ratio: topic_if(baxter, "speed_ratio")?.map(|t| node.subscription(&t, true)).transpose()?,
+            gripper_command: topic_if(has(Capability::Gripper), "gripper_command")?
                 .map(|t| node.subscription(&t, true))
                 .transpose()?,
-            gripper_force: pub_if(baxter && has(Capability::Gripper), "gripper_force", 1)?
+            gripper_force: topic_if(baxter && has(Capability::Gripper), "gripper_force")?
                 .map(|t| node.subscription(&t, true))
                 .transpose()?,
-            head_command: pub_if(has(Capability::Head), "head_command", 1)?
+            head_command: topic_if(has(Capability::Head), "head_command")?
                 .map(|t| node.subscription(&t, true))
                 .transpose()?,
-            head_nod: pub_if(baxter && has(Capability::Head), "head_nod", 1)?
+            head_nod: topic_if(baxter && has(Capability::Head), "head_nod")?
                 .map(|t| node.subscription(&t, true))
                 .transpose()?,
-            mode: pub_if(cfg.kind == Kind::Pidrone, "mode", 1)?.map(|t| node.subscription(&t, true)).transpose()?,
+            mode: topic_if(cfg.kind == Kind::Pidrone, "mode")?.map(|t| node.subscription(&t, true)).transpose()?,
             pulses: {
                 let mut v = vec![];
                 for &k in pulse_keys(cfg.kind) {
@@ -585,6 +577,5 @@ impl Served {
                 }
             }
         }
-        let _ = self.kind;
     }
 }

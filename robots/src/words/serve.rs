@@ -46,7 +46,9 @@ struct Served {
     console: Arc<Mutex<String>>,
     received: u64,
     words_version: u32,
-    words: Vec<String>,
+    /// The builtins' names (fixed for the session) and the variables last seen.
+    builtins: Vec<String>,
+    variables: Vec<&'static str>,
     words_sent: Option<Instant>,
 }
 
@@ -70,7 +72,16 @@ impl Serve {
             let console = Arc::new(Mutex::new(String::new()));
             let inner = vm.replace_output(Box::new(std::io::sink()));
             vm.set_output(Box::new(ConsoleTap { inner, pending: console.clone() }));
-            served.push(Served { topics, console, received: 0, words_version: 0, words: vec![], words_sent: None });
+            let builtins = vm.builtins().all_names().into_iter().map(str::to_string).collect();
+            served.push(Served {
+                topics,
+                console,
+                received: 0,
+                words_version: 0,
+                builtins,
+                variables: vec![],
+                words_sent: None,
+            });
         }
         let remote = Arc::new(RemoteMachines::new(node.clone()));
         let route = remote.clone();
@@ -163,14 +174,12 @@ fn state_of(s: &mut Served, vm: &Vm, robot: &RobotRef, now: Instant) -> MachineS
     let r = robot.borrow();
     let h = &r.handles;
     let ee = h.end_effector.as_ref();
-    let mut words: Vec<String> = vm.builtins().all_names().into_iter().map(str::to_string).collect();
-    words.extend(vm.variable_names().into_iter().map(str::to_string));
-    words.sort_unstable();
-    words.dedup();
-    let changed = words != s.words;
+    // Only the variables change during a session; the full list is built when it goes out.
+    let variables = vm.variable_names();
+    let changed = s.words_sent.is_none() || variables != s.variables;
     if changed {
         s.words_version = s.words_version.wrapping_add(1);
-        s.words = words;
+        s.variables = variables;
     }
     let due = changed || s.words_sent.is_none_or(|t| now.duration_since(t) >= WORDS_PERIOD);
     if due {
@@ -202,9 +211,18 @@ fn state_of(s: &mut Served, vm: &Vm, robot: &RobotRef, now: Instant) -> MachineS
             .collect(),
         received_programs: s.received,
         words_version: s.words_version,
-        words: if due { s.words.clone() } else { vec![] },
+        words: if due { word_list(s) } else { vec![] },
         state_string: state_string.trim_end().to_string(),
     }
+}
+
+/// Every word and variable name, sorted, once each.
+fn word_list(s: &Served) -> Vec<String> {
+    let mut words = s.builtins.clone();
+    words.extend(s.variables.iter().map(|v| v.to_string()));
+    words.sort_unstable();
+    words.dedup();
+    words
 }
 
 fn pose_text(p: &crate::capability::Pose) -> String {

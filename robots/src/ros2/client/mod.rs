@@ -185,7 +185,7 @@ impl LinkState {
     }
 
     fn heartbeat_fresh(&self) -> Result<(), RobotError> {
-        self.fresh(&self.heartbeat_topic.clone(), self.last_beat)
+        self.fresh(&self.heartbeat_topic, self.last_beat)
     }
 
     fn truth(&self) -> Result<Stamped<Pose>, RobotError> {
@@ -332,11 +332,6 @@ fn lock(s: &Mutex<LinkState>) -> Result<MutexGuard<'_, LinkState>, RobotError> {
     s.lock().map_err(|_| RobotError::Connection("the ROS 2 link is poisoned".into()))
 }
 
-/// The capabilities a ros2 config of this kind gets.
-pub fn supported(_kind: Kind) -> bool {
-    true
-}
-
 /// The `[ros2.topics]` keys of a kind's Empty commands (pidrone transforms, ardrone flight).
 pub fn pulse_keys(kind: Kind) -> &'static [&'static str] {
     match kind {
@@ -358,13 +353,6 @@ pub const PR2_TORSO_JOINT: &str = "torso_lift_joint";
 impl Ros2Link {
     /// The link of `cfg` on `node`: every topic of its kind in §8.4, by the config's names.
     pub fn new(node: &RosNode, cfg: &RobotConfig) -> RosResult<(Ros2Link, Ros2Part)> {
-        if !supported(cfg.kind) {
-            return Err(format!(
-                "config `{}`: the ROS 2 backend of kind {} is not built yet (baxter, pidrone and ardrone are)",
-                cfg.name(),
-                cfg.kind.name()
-            ));
-        }
         let c = &cfg.config;
         let ros2 = c.ros2.clone().unwrap_or_default();
         let topics = ros2.topics.clone().unwrap_or_default();
@@ -388,7 +376,8 @@ impl Ros2Link {
             _ => "pose",
         };
         let heartbeat_topic = topic(heartbeat_key)?;
-        let sub_if = |on: bool, key: &str| -> RosResult<Option<String>> {
+        // The topic of `key` when this config has it.
+        let topic_if = |on: bool, key: &str| -> RosResult<Option<String>> {
             if on {
                 topic(key).map(Some)
             } else {
@@ -538,39 +527,39 @@ impl Ros2Link {
             outbox: vec![],
             notices: vec![],
         };
-        let pub_if = |on: bool, key: &str| -> RosResult<Option<String>> { sub_if(on, key) };
         let state = Arc::new(Mutex::new(state));
         let link = Ros2Link {
             state: state.clone(),
             kind: cfg.kind,
-            pose: opt(sub_if(baxter || drone, heartbeat_key)?, |t| node.subscription(&t, false))?,
-            odom: opt(sub_if(pr2_base, "odom")?, |t| node.subscription(&t, false))?,
-            joint_states: opt(sub_if(on_joint_states, "joint_states")?, |t| node.subscription(&t, false))?,
-            gripper_state: opt(sub_if(has(C::Gripper), "gripper_state")?, |t| node.subscription(&t, false))?,
-            range: opt(sub_if(has(C::Range), "range")?, |t| node.subscription(&t, false))?,
-            flight_state: opt(sub_if(drone, "state")?, |t| node.subscription(&t, false))?,
-            camera: opt(sub_if(has(C::Camera), "camera")?, |t| node.subscription(&t, false))?,
-            target_pose: opt(pub_if(baxter || pr2_arm.is_some() || cfg.kind == Kind::Pidrone, "target_pose")?, |t| {
-                node.publisher(&t, 1)
-            })?,
-            target_plain: opt(pub_if(cfg.kind == Kind::Ardrone, "target_pose")?, |t| node.publisher(&t, 1))?,
-            joint_command: opt(pub_if(has(C::Arm) || aibo, "joint_command")?, |t| node.publisher(&t, 1))?,
-            speed_ratio: opt(pub_if(baxter, "speed_ratio")?, |t| node.publisher(&t, 1))?,
-            gripper_command: opt(pub_if(has(C::Gripper), "gripper_command")?, |t| node.publisher(&t, 1))?,
-            gripper_force: opt(pub_if(baxter && has(C::Gripper), "gripper_force")?, |t| node.publisher(&t, 1))?,
-            head_command: opt(pub_if(has(C::Head), "head_command")?, |t| node.publisher(&t, 1))?,
-            head_nod: opt(pub_if(baxter && has(C::Head), "head_nod")?, |t| node.publisher(&t, 1))?,
-            cmd_vel: opt(pub_if(pr2_base || aibo, "cmd_vel")?, |t| node.publisher(&t, 1))?,
-            motors: opt(pub_if(aibo, "motors")?, |t| node.publisher(&t, 1))?,
+            pose: opt(topic_if(baxter || drone, heartbeat_key)?, |t| node.subscription(&t, false))?,
+            odom: opt(topic_if(pr2_base, "odom")?, |t| node.subscription(&t, false))?,
+            joint_states: opt(topic_if(on_joint_states, "joint_states")?, |t| node.subscription(&t, false))?,
+            gripper_state: opt(topic_if(has(C::Gripper), "gripper_state")?, |t| node.subscription(&t, false))?,
+            range: opt(topic_if(has(C::Range), "range")?, |t| node.subscription(&t, false))?,
+            flight_state: opt(topic_if(drone, "state")?, |t| node.subscription(&t, false))?,
+            camera: opt(topic_if(has(C::Camera), "camera")?, |t| node.subscription(&t, false))?,
+            target_pose: opt(
+                topic_if(baxter || pr2_arm.is_some() || cfg.kind == Kind::Pidrone, "target_pose")?,
+                |t| node.publisher(&t, 1),
+            )?,
+            target_plain: opt(topic_if(cfg.kind == Kind::Ardrone, "target_pose")?, |t| node.publisher(&t, 1))?,
+            joint_command: opt(topic_if(has(C::Arm) || aibo, "joint_command")?, |t| node.publisher(&t, 1))?,
+            speed_ratio: opt(topic_if(baxter, "speed_ratio")?, |t| node.publisher(&t, 1))?,
+            gripper_command: opt(topic_if(has(C::Gripper), "gripper_command")?, |t| node.publisher(&t, 1))?,
+            gripper_force: opt(topic_if(baxter && has(C::Gripper), "gripper_force")?, |t| node.publisher(&t, 1))?,
+            head_command: opt(topic_if(has(C::Head), "head_command")?, |t| node.publisher(&t, 1))?,
+            head_nod: opt(topic_if(baxter && has(C::Head), "head_nod")?, |t| node.publisher(&t, 1))?,
+            cmd_vel: opt(topic_if(pr2_base || aibo, "cmd_vel")?, |t| node.publisher(&t, 1))?,
+            motors: opt(topic_if(aibo, "motors")?, |t| node.publisher(&t, 1))?,
             halo: if baxter {
                 Some((node.publisher(&topic("halo_red")?, 1)?, node.publisher(&topic("halo_green")?, 1)?))
             } else {
                 None
             },
-            sonar_leds: opt(pub_if(baxter, "sonar_leds")?, |t| node.publisher(&t, 1))?,
-            sonar_enable: opt(pub_if(baxter, "sonar_enable")?, |t| node.publisher(&t, 1))?,
-            face: opt(pub_if(baxter, "face")?, |t| node.publisher(&t, 1))?,
-            torso_fan: opt(pub_if(baxter, "torso_fan")?, |t| node.publisher(&t, 1))?,
+            sonar_leds: opt(topic_if(baxter, "sonar_leds")?, |t| node.publisher(&t, 1))?,
+            sonar_enable: opt(topic_if(baxter, "sonar_enable")?, |t| node.publisher(&t, 1))?,
+            face: opt(topic_if(baxter, "face")?, |t| node.publisher(&t, 1))?,
+            torso_fan: opt(topic_if(baxter, "torso_fan")?, |t| node.publisher(&t, 1))?,
             aibo_ranges: if aibo {
                 let mut v = vec![];
                 for (sensor, key) in AIBO_RANGE_KEYS {
@@ -580,9 +569,9 @@ impl Ros2Link {
             } else {
                 vec![]
             },
-            imu: opt(sub_if(aibo, "imu")?, |t| node.subscription(&t, false))?,
-            torso_command: opt(pub_if(part == Some(Pr2Part::Torso), "torso_command")?, |t| node.publisher(&t, 1))?,
-            mode: opt(pub_if(cfg.kind == Kind::Pidrone, "mode")?, |t| node.publisher(&t, 1))?,
+            imu: opt(topic_if(aibo, "imu")?, |t| node.subscription(&t, false))?,
+            torso_command: opt(topic_if(part == Some(Pr2Part::Torso), "torso_command")?, |t| node.publisher(&t, 1))?,
+            mode: opt(topic_if(cfg.kind == Kind::Pidrone, "mode")?, |t| node.publisher(&t, 1))?,
             pulses: {
                 let mut v = vec![];
                 for &k in pulse_keys(cfg.kind) {
@@ -788,7 +777,6 @@ impl Ros2Link {
                 self.publish(c);
             }
         }
-        let _ = self.kind;
         notices
     }
 
