@@ -10,6 +10,13 @@ use std::rc::Rc;
 
 pub(crate) const PRIMS: &[Prim] = &[
     p("store", &[], "( x name -- )", "sets the variable name (a string or symbol) to x", store),
+    p(
+        "storeDefault",
+        &[],
+        "( x name -- )",
+        "sets the variable name to x unless it already has a value: a program's parameter that its caller may set first",
+        store_default,
+    ),
     p("define", &[], "( c s name -- )", "stores a copy of the compound c carrying the help text s", define),
     p("setHelp", &[], "( c s -- c' )", "a copy of c with the help text s (\"\" removes the help)", set_help),
     p("pushHelp", &[], "( w -- s )", "the help line of a word, variable, name or compound", push_help),
@@ -60,6 +67,17 @@ fn store(ctx: &mut Ctx) -> Result<(), RuntimeError> {
     let v = a[0].clone();
     ctx.drop_args(2);
     ctx.m.set_var(id, v);
+    Ok(())
+}
+
+fn store_default(ctx: &mut Ctx) -> Result<(), RuntimeError> {
+    let a = ctx.args(2)?;
+    let id = valid_name(ctx, &a[1])?;
+    let v = a[0].clone();
+    ctx.drop_args(2);
+    if ctx.m.var(id).is_none() {
+        ctx.m.set_var(id, v);
+    }
     Ok(())
 }
 
