@@ -94,6 +94,19 @@ pub fn density_image(grid: &GridSpec, density: &[f64]) -> ImageBuffer<Luma<u8>, 
     })
 }
 
+/// A height map measured point by point (a raster of range readings): `rows[j][i]` is the
+/// height at column i (west to east) of row j (south to north), drawn north up through the
+/// colormap with t = (h − lo)/(hi − lo), NaN black; each reading is a square of `scale` pixels.
+pub fn height_rows_image(rows: &[Vec<f64>], lo: f64, hi: f64, scale: u32) -> RgbImage {
+    let ny = rows.len() as u32;
+    let nx = rows.iter().map(Vec::len).max().unwrap_or(0) as u32;
+    ImageBuffer::from_fn(nx * scale, ny * scale, |x, y| {
+        let (i, j) = ((x / scale) as usize, (ny - 1 - y / scale) as usize);
+        let h = rows[j].get(i).copied().unwrap_or(f64::NAN);
+        Rgb(if h.is_nan() { [0, 0, 0] } else { colormap((h - lo) / (hi - lo)) })
+    })
+}
+
 /// Writes an image as PNG, naming the file in the error.
 pub fn save_png<P, C>(image: &ImageBuffer<P, C>, path: &Path) -> Result<()>
 where

@@ -419,3 +419,34 @@ fn ein_compat_switches_eins_choices_on_and_off() {
     let e = run(&mut vm, "lf.setEinCompat").unwrap();
     assert!(e.contains("`lf.setEinCompat`"), "{e}");
 }
+
+#[test]
+fn a_raster_of_heights_becomes_a_north_up_colormap_png() {
+    let d = scratch("rows");
+    let (mut vm, _) = machine(&d);
+    // Two rows of three readings: row 0 is the south row, and NaN is black.
+    assert_eq!(run(&mut vm, "( ( 0 0.05 0.1 ) ( 0.1 nan 0 ) ) 0 0.1 \"h.png\" lf.saveHeightRows"), None);
+    assert!(stack(&vm).is_empty());
+    let img = image::open(d.join("h.png")).unwrap().to_rgb8();
+    // 256 / 3 = 85 pixels per reading.
+    assert_eq!(img.dimensions(), (255, 170));
+    let at = |i: u32, j: u32| img.get_pixel(i * 85 + 40, (1 - j) * 85 + 40).0;
+    assert_eq!(at(0, 0), at(2, 1), "the same height, the same colour");
+    assert_eq!(at(2, 0), at(0, 1));
+    assert_ne!(at(0, 0), at(2, 0));
+    assert_eq!(at(1, 1), [0, 0, 0], "NaN");
+    // Bad maps are refused with the stack as it was.
+    for (text, want) in [
+        ("( ) 0 1 \"x.png\" lf.saveHeightRows", "no readings"),
+        ("( ( 1 \"a\" ) ) 0 1 \"x.png\" lf.saveHeightRows", "expected a list of rows of numbers"),
+        ("( ( 1 2 ) ) 1 1 \"x.png\" lf.saveHeightRows", "must be finite and rising"),
+        ("( ( 1 2 ) ) 0 nan \"x.png\" lf.saveHeightRows", "must be finite and rising"),
+        ("( 1 2 ) 0 1 \"x.png\" lf.saveHeightRows", "expected a list of rows of numbers"),
+    ] {
+        vm.clear_stacks();
+        let e = run(&mut vm, text).unwrap();
+        assert!(e.contains("`lf.saveHeightRows`") && e.contains(want), "{text}: {e}");
+        assert_eq!(stack(&vm).len(), 4, "{text}");
+    }
+    assert!(!d.join("x.png").exists());
+}

@@ -10,8 +10,8 @@ use crate::discrepancy::{discrepancy, resample, Discrepancy, DiscrepancyMode, Di
 use crate::error::VisionError;
 use crate::grid::{CellStats, GridSpec, MapFile, ModelExtras, StatsMap, SumsMap, DEFAULT_MEMORY_LIMIT};
 use crate::image_out::{
-    counts_image, density_image, depth_image, depth_raw_image, glare_mask_image, mean_image, save_png,
-    unobserved_image, variance_image,
+    counts_image, density_image, depth_image, depth_raw_image, glare_mask_image, height_rows_image, mean_image,
+    save_png, unobserved_image, variance_image,
 };
 use crate::labelling::{label_rays, LabelSettings};
 use crate::model::{
@@ -687,6 +687,38 @@ fn save_depth(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
     };
     save_png(&depth_image(&s.grid, &h, lo, hi), &path).map_err(|e| fail(ctx, e))?;
     ctx.drop_args(1);
+    Ok(())
+}
+
+/// `lf.saveHeightRows`: a list of rows of heights (a raster of range readings) through the
+/// depth colormap.
+fn save_height_rows(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeError> {
+    const SIDE: usize = 4096;
+    let what = "a list of rows of numbers, two numbers and a file name";
+    let (rows, lo, hi, p) = ctx.check(4, what, |a| {
+        let rows = a[0]
+            .as_list()?
+            .elems
+            .iter()
+            .map(|r| r.as_list()?.elems.iter().map(Value::as_f64).collect::<Option<Vec<f64>>>())
+            .collect::<Option<Vec<Vec<f64>>>>()?;
+        Some((rows, a[1].as_f64()?, a[2].as_f64()?, a[3].as_str()?.to_string()))
+    })?;
+    let invalid = |m: String| fail(ctx, VisionError::InvalidArgument(m));
+    let width = rows.iter().map(Vec::len).max().unwrap_or(0);
+    if rows.is_empty() || width == 0 {
+        return Err(invalid("the height map has no readings".into()));
+    }
+    if rows.len() > SIDE || width > SIDE {
+        return Err(invalid(format!("the height map is {width} × {} readings; at most {SIDE} × {SIDE}", rows.len())));
+    }
+    if !(lo.is_finite() && hi.is_finite() && hi > lo) {
+        return Err(invalid(format!("the colour range {lo} … {hi} must be finite and rising")));
+    }
+    let scale = (256 / width.max(rows.len())).max(1) as u32;
+    let path = s.path(&p);
+    save_png(&height_rows_image(&rows, lo, hi, scale), &path).map_err(|e| fail(ctx, e))?;
+    ctx.drop_args(4);
     Ok(())
 }
 
@@ -1448,6 +1480,12 @@ const WORDS: &[VisionWord] = &[
     w("sceneSaveObservedMapImage", "( \"file.png\" -- )", "the observed map's mean colours as a north-up PNG", save_mean),
     w("lf.saveVariance", "( \"file.png\" -- )", "the observed map's variance through the colormap", save_variance),
     w("lf.saveDepth", "( \"file.png\" -- )", "the observed heights through the colormap over the sweep's range", save_depth),
+    w(
+        "lf.saveHeightRows",
+        "( rows lo hi \"file.png\" -- )",
+        "a raster of heights (rows south to north, each west to east) through the colormap from lo to hi; NaN black",
+        save_height_rows,
+    ),
     w("lf.saveDepthRaw", "( \"file.png\" -- )", "the observed heights as 16-bit grey, 0.1 mm steps (65535 unknown)", save_depth_raw),
     w("lf.saveCounts", "( \"file.png\" -- )", "the observed rays per cell through the colormap (log scale)", save_counts),
     w("sceneInitDimensions", "( cell nx ny -- )", "grid of nx × ny cells (made odd) anchored at (0, 0, table z); clears the scene", scene_init_dimensions),
