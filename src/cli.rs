@@ -43,14 +43,14 @@ pub enum Command {
     Disasm(Options),
     Test(Vec<String>),
     Config(Vec<String>),
+    /// `back eval …`: the dissertation's programs end to end on simulated robots.
+    Eval(Vec<String>),
     /// `back vision-eval …`: the light-field acceptance evaluation (vision.md §22).
     VisionEval(Vec<String>),
     /// `back sim --config FILE …`: the simulator as a ROS 2 node (robots.md §8.5).
     Sim(Vec<String>),
     /// `back remote NAME …`: a REPL for a machine of another process (robots.md §8.5).
     Remote(Vec<String>),
-    /// A subcommand named by the spec that a later issue builds.
-    Reserved(String),
     Help,
     Version,
 }
@@ -70,6 +70,9 @@ usage:
                                --robot NAME / --config FILE [--scene S] [--focus M]: each file
                                on a fresh simulated robot (lockstep), on the focused machine
 
+  back eval [--quick] [--seed N] [--out DIR] [--only NAME,…]
+                               the dissertation's programs on simulated robots, each figure
+                               measured against the simulator's truth (exit 1 when one fails)
   back vision-eval [--tier ci|full] [--only T4,T7] [--seed N] [--json FILE] [--strict-perf]
                                the light-field acceptance targets T0–T10, one row each
                                (exit 1 when a gating target fails)
@@ -94,20 +97,16 @@ options:
 exit status: 0 ok (or paused), 1 runtime or compile error, 2 bad usage, 130 interrupted
 ";
 
-const SUBCOMMANDS: &[&str] = &["test", "config", "sim", "remote", "eval", "vision-eval"];
-
 pub fn parse(args: Vec<String>) -> Result<Command, String> {
-    if let Some(first) = args.first() {
-        if SUBCOMMANDS.contains(&first.as_str()) {
-            return Ok(match first.as_str() {
-                "test" => Command::Test(args[1..].to_vec()),
-                "config" => Command::Config(args[1..].to_vec()),
-                "vision-eval" => Command::VisionEval(args[1..].to_vec()),
-                "remote" => Command::Remote(args[1..].to_vec()),
-                "sim" => Command::Sim(args[1..].to_vec()),
-                other => Command::Reserved(other.to_string()),
-            });
-        }
+    let rest = || args[1..].to_vec();
+    match args.first().map(String::as_str) {
+        Some("test") => return Ok(Command::Test(rest())),
+        Some("config") => return Ok(Command::Config(rest())),
+        Some("eval") => return Ok(Command::Eval(rest())),
+        Some("vision-eval") => return Ok(Command::VisionEval(rest())),
+        Some("remote") => return Ok(Command::Remote(rest())),
+        Some("sim") => return Ok(Command::Sim(rest())),
+        _ => {}
     }
     let mut opts = Options::default();
     let mut disasm = false;
@@ -177,7 +176,7 @@ mod tests {
     fn subcommands_and_errors() {
         assert!(matches!(parse(vec!["test".into()]), Ok(Command::Test(_))));
         assert!(matches!(parse(vec!["sim".into()]), Ok(Command::Sim(_))));
-        assert!(matches!(parse(vec!["eval".into()]), Ok(Command::Reserved(_))));
+        assert!(matches!(parse(vec!["eval".into()]), Ok(Command::Eval(_))));
         assert!(matches!(parse(vec!["./sim".into()]), Ok(Command::Run(_))));
         assert!(parse(vec!["--bogus".into()]).is_err());
         assert!(parse(vec!["-e".into()]).is_err());

@@ -2,6 +2,7 @@
 
 mod cli;
 mod config_cmd;
+mod eval;
 mod machine;
 #[cfg(feature = "ros2")]
 mod remote;
@@ -28,6 +29,7 @@ fn main() {
         Ok(cli::Command::Disasm(opts)) => run::disasm(&opts),
         Ok(cli::Command::Test(paths)) => test_runner::main(&paths),
         Ok(cli::Command::Config(args)) => config_cmd::main(&args),
+        Ok(cli::Command::Eval(args)) => eval::main(&args),
         Ok(cli::Command::VisionEval(args)) => {
             back_vision::eval::main(&args, &back_vision::progress_bar::Bar::new(0, "targets"))
         }
@@ -40,10 +42,6 @@ fn main() {
         Ok(cli::Command::Remote(args) | cli::Command::Sim(args)) => {
             let _ = args;
             eprintln!("back: `sim` and `remote` need `back` built with the `ros2` feature");
-            2
-        }
-        Ok(cli::Command::Reserved(name)) => {
-            eprintln!("back: `{name}` is not part of this build yet (it arrives with its own issue)");
             2
         }
         Ok(cli::Command::Help) => {

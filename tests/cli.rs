@@ -87,9 +87,9 @@ fn help_version_and_reserved_subcommands() {
     assert_eq!(o.status.code(), Some(0));
     let o = back(&["--version"]);
     assert!(text(&o.stdout).starts_with("back "));
-    for sub in ["sim", "eval"] {
-        let o = back(&[sub]);
-        assert_eq!(o.status.code(), Some(2), "{sub}");
+    for args in [&["sim"][..], &["eval", "--frobnicate"], &["eval", "--only", "nothing"]] {
+        let o = back(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
     }
     // A file with a subcommand's name runs when given as a path.
     let d = scratch("sub");

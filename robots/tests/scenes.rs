@@ -13,7 +13,7 @@ fn shipped(name: &str) -> Scene {
 
 #[test]
 fn the_shipped_scenes_are_the_specs() {
-    assert_eq!(SCENES.len(), 6);
+    assert_eq!(SCENES.len(), 7);
     let t = shipped("tabletop");
     let table = t.table.as_ref().expect("a table");
     assert_eq!((table.surface_z, table.extent), (-0.172, [[-1.0, 1.5], [-1.5, 1.5]]));
@@ -26,6 +26,12 @@ fn the_shipped_scenes_are_the_specs() {
     assert_eq!(at, vec![[-0.35, 0.56875, 0.0], [-0.25, 0.56875, 0.0], [-0.15, 0.56875, 0.0]]);
     assert!(s.objects.iter().all(|o| o.shape == Shape::Box && o.size == [0.08, 0.05, 0.05] && o.graspable));
     assert_eq!(s.table, t.table);
+
+    // The two-arm example's scene: a graspable block in front of each arm.
+    let b = shipped("two_blocks");
+    let at: Vec<[f64; 3]> = b.objects.iter().map(|o| o.at).collect();
+    assert_eq!(at, vec![[0.55, 0.35, 0.0], [0.55, -0.35, 0.0]]);
+    assert!(b.objects.iter().all(|o| o.graspable) && b.table == t.table);
 
     let r = shipped("raster");
     assert_eq!(r.objects.len(), 1);

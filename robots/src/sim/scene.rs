@@ -11,6 +11,7 @@ pub const SCENES: &[(&str, &str)] = &[
     ("tabletop.toml", include_str!("../../scenes/tabletop.toml")),
     ("infinite_scan.toml", include_str!("../../scenes/infinite_scan.toml")),
     ("raster.toml", include_str!("../../scenes/raster.toml")),
+    ("two_blocks.toml", include_str!("../../scenes/two_blocks.toml")),
     ("room.toml", include_str!("../../scenes/room.toml")),
     ("floor.toml", include_str!("../../scenes/floor.toml")),
     ("pr2_room.toml", include_str!("../../scenes/pr2_room.toml")),

@@ -1,0 +1,144 @@
+//! A headless simulated session for one program of `back eval`: the robot's machines on a
+//! scene file written from the seed, the vision pack connected, the program's text run in
+//! lockstep until every machine is idle, and the simulator's ground truth to measure against.
+
+use crate::cli::Options;
+use back_lang::Value;
+use back_robots::sim::SimWorld;
+use back_robots::words::{Event, RobotSession};
+use std::path::Path;
+use std::sync::MutexGuard;
+
+/// A small seeded generator (SplitMix64): every scene and trial of a program comes from it, so
+/// `--seed` regenerates them all.
+pub struct Rng(u64);
+
+impl Rng {
+    /// The generator of one program under one seed.
+    pub fn new(seed: u64, program: &str) -> Rng {
+        let salt =
+            program.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3));
+        Rng(seed ^ salt)
+    }
+
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [lo, hi).
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// One simulated session; what its machines print is dropped (the table reports what they did).
+pub struct Sim {
+    pub session: RobotSession,
+}
+
+impl Sim {
+    /// The machines of `robot` (a shipped config or set) on the scene file `scene`.
+    pub fn start(robot: &str, scene: &Path) -> Result<Sim, String> {
+        Sim::start_with(Options { robots: vec![robot.to_string()], ..Options::default() }, scene)
+    }
+
+    /// The machines of a config file (as `--config FILE`) on the scene file `scene`.
+    pub fn start_config(config: &Path, scene: &Path) -> Result<Sim, String> {
+        Sim::start_with(Options { configs: vec![config.display().to_string()], ..Options::default() }, scene)
+    }
+
+    fn start_with(robots: Options, scene: &Path) -> Result<Sim, String> {
+        let opts = Options { scene: Some(scene.display().to_string()), fast: true, ..robots };
+        let mut session = crate::robots::session(&opts).map_err(|(m, _)| m)?;
+        for vm in &mut session.machines {
+            vm.set_output(Box::new(std::io::sink()));
+        }
+        if let Some(w) = &session.world {
+            if let Ok(mut w) = w.lock() {
+                w.tracing = true;
+            }
+        }
+        let mut sim = Sim { session };
+        sim.settle(5.0)?;
+        Ok(sim)
+    }
+
+    /// The index of machine `name`.
+    pub fn machine(&self, name: &str) -> Result<usize, String> {
+        self.session.machine_index(name).ok_or_else(|| format!("no machine named `{name}`"))
+    }
+
+    /// Runs `text` (named `source`) on machine `i` until every machine is idle, at most
+    /// `max_time` s of wall time (sim time races ahead while a vision job runs); the first error
+    /// any machine reported is the `Err`.
+    pub fn run(&mut self, i: usize, source: &str, text: &str, max_time: f64) -> Result<(), String> {
+        self.session.submit(i, source, text).map_err(|e| back_lang::Error::from(e).render())?;
+        self.settle(max_time)
+    }
+
+    fn settle(&mut self, max_time: f64) -> Result<(), String> {
+        let started = std::time::Instant::now();
+        loop {
+            if let Some(e) = self.session.run_stepped(1.0).into_iter().next() {
+                return Err(match e {
+                    Event::Error(name, e) => format!("[{name}] {}", e.render().trim_end()),
+                    Event::MailError(name, e) => format!("[{name}] {}", e.render().trim_end()),
+                    Event::Interrupted(name) => format!("[{name}] interrupted"),
+                    Event::EStop => "the e-stop was pressed".into(),
+                });
+            }
+            if !self.session.busy() {
+                return Ok(());
+            }
+            if started.elapsed().as_secs_f64() >= max_time {
+                return Err(format!("still running after {max_time} s"));
+            }
+        }
+    }
+
+    /// What `text` leaves on machine `i`'s data stack, which it starts and ends empty.
+    pub fn query(&mut self, i: usize, text: &str) -> Result<Vec<Value>, String> {
+        self.session.machines[i].clear_stacks();
+        self.run(i, "<eval>", text, 30.0)?;
+        let values = self.session.machines[i].data_stack().to_vec();
+        self.session.machines[i].clear_stacks();
+        Ok(values)
+    }
+
+    /// The numbers `text` leaves on machine `i`'s stack (a pose counts as its seven numbers).
+    pub fn query_numbers(&mut self, i: usize, text: &str) -> Result<Vec<f64>, String> {
+        let mut out = vec![];
+        for v in self.query(i, text)? {
+            match (v.as_f64(), v.as_pose()) {
+                (Some(x), _) => out.push(x),
+                (_, Some(p)) => out.extend(p),
+                _ => return Err(format!("`{text}` left {}, not a number", v.short_repr())),
+            }
+        }
+        Ok(out)
+    }
+
+    /// A variable of machine `i`.
+    pub fn var(&self, i: usize, name: &str) -> Result<Value, String> {
+        self.session.machines[i].variable(name).cloned().ok_or_else(|| format!("the program set no `{name}`"))
+    }
+
+    /// The simulated world (ground truth).
+    pub fn world(&self) -> Result<MutexGuard<'_, SimWorld>, String> {
+        let w = self.session.world.as_ref().ok_or("no simulated world")?;
+        w.lock().map_err(|_| "the simulator stopped".to_string())
+    }
+}
+
+/// A list of numbers, or of lists of numbers, as Rust vectors.
+pub fn numbers(v: &Value) -> Option<Vec<f64>> {
+    v.as_list()?.elems.iter().map(Value::as_f64).collect()
+}
+
+pub fn rows(v: &Value) -> Option<Vec<Vec<f64>>> {
+    v.as_list()?.elems.iter().map(numbers).collect()
+}

@@ -1,0 +1,137 @@
+//! `back eval`: the dissertation's programs run headless on simulated robots, every figure
+//! measured against the simulator's ground truth and printed next to the dissertation's, with
+//! PASS/FAIL against the targets of the end-to-end issue.
+
+mod figures;
+mod harness;
+mod light_field;
+mod machines;
+mod raster;
+
+pub use figures::{Figure, Status};
+
+use back_vision::Progress;
+use std::path::PathBuf;
+
+pub const USAGE: &str = "usage: back eval [--quick] [--seed N] [--out DIR] [--only NAME,…]";
+
+/// What every program is run with.
+#[derive(Clone, Debug)]
+pub struct Setup {
+    /// The short version (fewer points, frames and trials) that the README's first command runs.
+    pub quick: bool,
+    /// Seeds every scene and trial.
+    pub seed: u64,
+    /// Where the PNGs, scenes and streams go (the working directory while the programs run).
+    pub out: PathBuf,
+}
+
+/// One program of the evaluation: its `.back` file runs on the simulator and `run` measures
+/// what it did.
+struct Program {
+    name: &'static str,
+    run: fn(&Setup) -> Vec<Figure>,
+}
+
+const PROGRAMS: &[Program] = &[
+    Program { name: "raster", run: raster::run },
+    Program { name: "light-field", run: light_field::run },
+    Program { name: "two-arms", run: machines::two_arms },
+    Program { name: "pr2", run: machines::pr2 },
+    Program { name: "aibo", run: machines::aibo },
+    Program { name: "drone", run: machines::drone },
+];
+
+#[derive(Debug, PartialEq)]
+struct Flags {
+    quick: bool,
+    seed: u64,
+    out: PathBuf,
+    only: Vec<String>,
+}
+
+fn parse_args(args: &[String]) -> Result<Flags, String> {
+    let mut f = Flags { quick: false, seed: 1, out: PathBuf::from("eval-out"), only: vec![] };
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let mut value = |flag: &str| it.next().cloned().ok_or_else(|| format!("{flag} needs a value"));
+        match a.as_str() {
+            "--quick" => f.quick = true,
+            "--seed" => {
+                let v = value("--seed")?;
+                f.seed = v.parse().map_err(|_| format!("--seed: `{v}` is not a non-negative integer"))?;
+            }
+            "--out" => f.out = PathBuf::from(value("--out")?),
+            "--only" => {
+                for name in value("--only")?.split(',').filter(|s| !s.is_empty()) {
+                    if !PROGRAMS.iter().any(|p| p.name == name) {
+                        let names: Vec<&str> = PROGRAMS.iter().map(|p| p.name).collect();
+                        return Err(format!("--only: no program `{name}` (programs: {})", names.join(", ")));
+                    }
+                    f.only.push(name.to_string());
+                }
+            }
+            other => return Err(format!("unknown flag `{other}`")),
+        }
+    }
+    Ok(f)
+}
+
+/// `back eval …`: runs the programs, prints the table, exits 1 when a target fails.
+pub fn main(args: &[String]) -> i32 {
+    let flags = match parse_args(args) {
+        Ok(f) => f,
+        Err(m) => {
+            eprintln!("back eval: {m}\n{USAGE}");
+            return 2;
+        }
+    };
+    if let Err(e) = std::fs::create_dir_all(flags.out.join("scenes")) {
+        eprintln!("back eval: cannot make {}: {e}", flags.out.display());
+        return 2;
+    }
+    let out = std::fs::canonicalize(&flags.out).unwrap_or(flags.out.clone());
+    // Programs write their files by relative names, and the vision pack resolves them against
+    // the working directory it saw first.
+    if let Err(e) = std::env::set_current_dir(&out) {
+        eprintln!("back eval: cannot enter {}: {e}", out.display());
+        return 2;
+    }
+    let setup = Setup { quick: flags.quick, seed: flags.seed, out };
+    let chosen: Vec<&Program> =
+        PROGRAMS.iter().filter(|p| flags.only.is_empty() || flags.only.iter().any(|n| n == p.name)).collect();
+    let bar = back_vision::progress_bar::Bar::new(0, "programs");
+    bar.start("back eval", chosen.len() as u64);
+    let mut all = vec![];
+    for p in chosen {
+        let started = std::time::Instant::now();
+        let figures = (p.run)(&setup);
+        eprintln!("back eval: {} took {:.1} s", p.name, started.elapsed().as_secs_f64());
+        all.extend(figures);
+        bar.advance(1);
+    }
+    bar.finish();
+    print!("{}", figures::table(&all));
+    println!("files: {}", setup.out.display());
+    i32::from(all.iter().any(|f| f.status == Status::Fail))
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    fn args(s: &str) -> Vec<String> {
+        s.split_whitespace().map(String::from).collect()
+    }
+
+    #[test]
+    fn flags_parse_and_bad_ones_are_refused() {
+        let f = parse_args(&args("--quick --seed 7 --out x --only raster,pr2")).unwrap();
+        assert_eq!(f, Flags { quick: true, seed: 7, out: "x".into(), only: vec!["raster".into(), "pr2".into()] });
+        assert_eq!(parse_args(&[]).unwrap().seed, 1);
+        for bad in ["--seed -1", "--seed", "--only nothing", "--frob", "--out"] {
+            assert!(parse_args(&args(bad)).is_err(), "{bad}");
+        }
+    }
+}

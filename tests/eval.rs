@@ -1,0 +1,84 @@
+//! `back eval` (the end-to-end issue): the quick run of every program on the simulator, at the
+//! default seed and another one, with its table, its figures and its files checked.
+
+mod common;
+
+use common::{scratch, text};
+use std::process::Command;
+
+/// Runs `back eval --quick` with `args` into a fresh folder; its stdout, stderr, exit status and
+/// folder.
+fn eval(name: &str, args: &[&str]) -> (String, String, Option<i32>, std::path::PathBuf) {
+    let d = scratch(name);
+    let out = d.join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_back"))
+        .args(["eval", "--quick", "--out", out.to_str().expect("a path")])
+        .args(args)
+        .output()
+        .expect("runs back");
+    (text(&o.stdout), text(&o.stderr), o.status.code(), out)
+}
+
+/// The table's rows (after the header and the rule) split into cells.
+fn rows(table: &str) -> Vec<Vec<String>> {
+    table
+        .lines()
+        .skip(2)
+        .take_while(|l| !l.starts_with("files: "))
+        .map(|l| l.split(" | ").map(|c| c.trim().to_string()).collect())
+        .collect()
+}
+
+/// The first number in a cell.
+fn number(cell: &str) -> f64 {
+    let s: String = cell.chars().take_while(|c| c.is_ascii_digit() || *c == '.' || *c == '-').collect();
+    s.parse().unwrap_or(f64::NAN)
+}
+
+fn row<'a>(rows: &'a [Vec<String>], program: &str, metric: &str) -> &'a [String] {
+    rows.iter()
+        .find(|r| r[0] == program && r[1].starts_with(metric))
+        .unwrap_or_else(|| panic!("no {program}: {metric}"))
+}
+
+#[test]
+fn every_program_runs_and_meets_its_targets_at_two_seeds() {
+    for seed in ["1", "5"] {
+        let (out, err, code, dir) = eval(&format!("eval-{seed}"), &["--seed", seed]);
+        assert_eq!(code, Some(0), "seed {seed}:\n{out}{err}");
+        let rows = rows(&out);
+        assert!(rows.len() >= 25, "{out}");
+        for r in &rows {
+            assert_eq!(r.len(), 6, "{r:?}");
+            assert!(r[5] == "PASS" || r[5] == "REPORTED", "seed {seed}: {r:?}");
+        }
+        let programs: Vec<&str> = rows.iter().map(|r| r[0].as_str()).collect();
+        for p in ["raster", "light-field", "two-arms", "pr2", "aibo", "drone"] {
+            assert!(programs.contains(&p), "{p} missing:\n{out}");
+        }
+        // The figures are measurements, not constants: the raster's noisy IR leaves a small error,
+        // the refocused top is sharper than the one at the table's height.
+        let rms = number(&row(&rows, "raster", "height map RMS error")[2]);
+        assert!(rms > 0.1 && rms <= 2.0, "{rms}");
+        let sharper = number(&row(&rows, "light-field", "box top sharper")[2]);
+        assert!(sharper >= 2.0, "{sharper}");
+        for png in ["raster-height.png", "lf-table.png", "lf-top.png", "lf-depth.png"] {
+            let img = image::open(dir.join(png)).unwrap_or_else(|e| panic!("{png}: {e}"));
+            assert!(img.width() > 50 && img.height() > 50, "{png}");
+        }
+        // The scenes the programs ran on are written next to their images.
+        for scene in ["raster.toml", "light_field.toml", "two_arms.toml", "pr2_room.toml", "room.toml", "floor.toml"] {
+            assert!(dir.join("scenes").join(scene).is_file(), "{scene}");
+        }
+    }
+}
+
+#[test]
+fn another_seed_moves_the_scenes_and_a_program_can_be_run_alone() {
+    let (_, _, _, a) = eval("eval-seed-a", &["--only", "raster", "--seed", "2"]);
+    let (out, _, code, b) = eval("eval-seed-b", &["--only", "raster", "--seed", "3"]);
+    assert_eq!(code, Some(0), "{out}");
+    assert!(rows(&out).iter().all(|r| r[0] == "raster"), "{out}");
+    let scene = |d: &std::path::Path| std::fs::read_to_string(d.join("scenes/raster.toml")).expect("scene");
+    assert_ne!(scene(&a), scene(&b), "the seed places the objects");
+}
