@@ -53,7 +53,7 @@ fn every_program_runs_and_meets_its_targets_at_two_seeds() {
             assert!(r[5] == "PASS" || r[5] == "REPORTED", "seed {seed}: {r:?}");
         }
         let programs: Vec<&str> = rows.iter().map(|r| r[0].as_str()).collect();
-        for p in ["raster", "light-field", "two-arms", "pr2", "aibo", "drone"] {
+        for p in ["raster", "light-field", "infinite-scan", "two-arms", "pr2", "aibo", "drone"] {
             assert!(programs.contains(&p), "{p} missing:\n{out}");
         }
         // The figures are measurements, not constants: the raster's noisy IR leaves a small error,
@@ -62,12 +62,24 @@ fn every_program_runs_and_meets_its_targets_at_two_seeds() {
         assert!(rms > 0.1 && rms <= 2.0, "{rms}");
         let sharper = number(&row(&rows, "light-field", "box top sharper")[2]);
         assert!(sharper >= 2.0, "{sharper}");
+        // The Infinite Scan saved one model per block (two blocks in the quick run).
+        for model in ["object1", "object2"] {
+            assert!(dir.join("objects").join(model).join("model.lfmodel").is_file(), "{model}");
+        }
         for png in ["raster-height.png", "lf-table.png", "lf-top.png", "lf-depth.png"] {
             let img = image::open(dir.join(png)).unwrap_or_else(|e| panic!("{png}: {e}"));
             assert!(img.width() > 50 && img.height() > 50, "{png}");
         }
         // The scenes the programs ran on are written next to their images.
-        for scene in ["raster.toml", "light_field.toml", "two_arms.toml", "pr2_room.toml", "room.toml", "floor.toml"] {
+        for scene in [
+            "raster.toml",
+            "light_field.toml",
+            "infinite_scan.toml",
+            "two_arms.toml",
+            "pr2_room.toml",
+            "room.toml",
+            "floor.toml",
+        ] {
             assert!(dir.join("scenes").join(scene).is_file(), "{scene}");
         }
     }

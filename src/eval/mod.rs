@@ -4,6 +4,7 @@
 
 mod figures;
 mod harness;
+mod infinite_scan;
 mod light_field;
 mod machines;
 mod raster;
@@ -36,6 +37,7 @@ struct Program {
 const PROGRAMS: &[Program] = &[
     Program { name: "raster", run: raster::run },
     Program { name: "light-field", run: light_field::run },
+    Program { name: "infinite-scan", run: infinite_scan::run },
     Program { name: "two-arms", run: machines::two_arms },
     Program { name: "pr2", run: machines::pr2 },
     Program { name: "aibo", run: machines::aibo },
