@@ -30,7 +30,7 @@ pub fn session(opts: &Options) -> Result<RobotSession, (String, i32)> {
     let no_stdlib = opts.no_stdlib;
     let mut s =
         RobotSession::new(builtins(), &configs, scene, &|vm| prepare(vm, no_stdlib)).map_err(|e| (e.to_string(), 2))?;
-    crate::vision_bridge::connect(&mut s, crate::machine::vision());
+    crate::vision_bridge::connect(&mut s, crate::machine::vision()).map_err(|m| (format!("scene: {m}"), 2))?;
     if let Some(f) = &opts.focus {
         s.focus = s.machine_index(f).ok_or_else(|| {
             let names: Vec<&str> = s.machines.iter().map(|m| m.name()).collect();

@@ -98,6 +98,10 @@ pub fn main(args: &[String]) -> i32 {
         }
     };
     if let Ok(mut w) = server.world().lock() {
+        if let Err(m) = crate::vision_bridge::check_looks(&w.objects) {
+            eprintln!("back sim: scene: {m}");
+            return 2;
+        }
         w.set_renderer(Arc::new(VisionRenderer::new(Quality::Fast)));
     }
     for c in &configs {

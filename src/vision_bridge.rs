@@ -6,7 +6,7 @@
 use back_robots::capability::{Camera, FrameRenderer, RenderScene};
 use back_robots::words::RobotSession;
 use back_vision::camera::CameraModel;
-use back_vision::scene::{Placed, Quality, SceneSpec, Table};
+use back_vision::scene::{glossy_kinds, object_kind, object_kinds, Placed, Quality, SceneSpec, Table};
 use back_vision::{CameraFeed, FeedBatch, FeedImage, VisionPack};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
@@ -93,7 +93,9 @@ impl FrameRenderer for VisionRenderer {
                 .objects
                 .iter()
                 .map(|o| Placed {
-                    kind: SceneSpec::custom_object(&o.name, o.size, o.cylinder, o.color.map(f64::from), true),
+                    kind: o.look.as_deref().and_then(object_kind).unwrap_or_else(|| {
+                        SceneSpec::custom_object(&o.name, o.size, o.cylinder, o.color.map(f64::from), true)
+                    }),
                     x: o.at[0],
                     y: o.at[1],
                     theta: o.yaw,
@@ -110,12 +112,28 @@ impl FrameRenderer for VisionRenderer {
     }
 }
 
+/// Every object's `look` must name an object the vision renderer draws.
+pub fn check_looks(objects: &[back_robots::sim::SimObject]) -> Result<(), String> {
+    for o in objects {
+        if let Some(look) = o.look.as_deref().filter(|l| object_kind(l).is_none()) {
+            let known: Vec<String> = object_kinds().into_iter().chain(glossy_kinds()).map(|k| k.name).collect();
+            return Err(format!(
+                "object `{}` has look = \"{look}\", which the renderer does not know (it knows {})",
+                o.name,
+                known.join(", ")
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Wires a robot session to the vision pack: the sim's cameras draw with the vision renderer,
 /// every robot camera becomes the feed `<config>_camera`, and the recorder is pumped once per
-/// world step.
-pub fn connect(session: &mut RobotSession, vision: &VisionPack) {
+/// world step. A scene object whose `look` the renderer does not know is the `Err`.
+pub fn connect(session: &mut RobotSession, vision: &VisionPack) -> Result<(), String> {
     if let Some(world) = &session.world {
         if let Ok(mut w) = world.lock() {
+            check_looks(&w.objects)?;
             w.set_renderer(Arc::new(VisionRenderer::new(Quality::Fast)));
         }
     }
@@ -128,4 +146,5 @@ pub fn connect(session: &mut RobotSession, vision: &VisionPack) {
     }
     let vision = vision.clone();
     session.on_step(Box::new(move || vision.pump()));
+    Ok(())
 }

@@ -116,3 +116,39 @@ fn the_light_field_example_writes_its_two_images() {
         assert_eq!(img.dimensions(), (101, 101), "{f}");
     }
 }
+
+#[test]
+fn an_object_with_a_look_is_drawn_as_that_renderer_object_and_an_unknown_look_is_refused() {
+    let d = scratch("look");
+    // A 4.4 cm cylinder that the camera sees as the renderer's red strawberry (the sim's own
+    // colour for it would be grey).
+    let scene =
+        "seed = 1\ntable = { surface_z = -0.172, extent = [[-1.0, 1.5], [-1.5, 1.5]], texture = \"magic_paper\" }\n\
+                 [[object]]\nname = \"berry\"\nshape = \"cylinder\"\nsize = [0.044, 0.044]\nat = [0.57, 0.48, 0.0]\n\
+                 look = \"strawberry\"\ngraspable = true\n";
+    std::fs::write(d.join("berry.toml"), scene).expect("scene");
+    let program = "\"baxter_left_camera\" lf.setCamera -0.172 lf.setTableZ 0.002 0.1 0.1 0.57 0.48 lf.setGrid
+        0.57 0.48 0.2163 0 1 0 0 createEEPose assumePose waitUntilAtCurrentPosition
+        0.57 truePose eePosePX + trueCameraPose eePosePX - 0.48 truePose eePosePY + trueCameraPose eePosePY -
+        0.2163 0 1 0 0 createEEPose assumePose waitUntilAtCurrentPosition
+        activateSensorStreaming 0.5 waitForSeconds deactivateSensorStreaming 0.044 lf.render \"top.png\" sceneSaveObservedMapImage";
+    let o = Command::new(env!("CARGO_BIN_EXE_back"))
+        .args(["--robot", "baxter_left", "--scene", "berry.toml", "--fast", "-e", program])
+        .current_dir(&d)
+        .output()
+        .expect("back runs");
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o.stderr));
+    let img = image::open(d.join("top.png")).expect("png").to_rgb8();
+    let p = img.get_pixel(img.width() / 2, img.height() / 2).0;
+    assert!(p[0] > 120 && p[0] > 2 * p[1] && p[0] > 2 * p[2], "the strawberry's red at its middle: {p:?}");
+    let bad = scene.replace("strawberry", "raspberry");
+    std::fs::write(d.join("bad.toml"), bad).expect("scene");
+    let o = Command::new(env!("CARGO_BIN_EXE_back"))
+        .args(["--robot", "baxter_left", "--scene", "bad.toml", "-e", "1"])
+        .current_dir(&d)
+        .output()
+        .expect("back runs");
+    assert_eq!(o.status.code(), Some(2));
+    let err = text(&o.stderr);
+    assert!(err.contains("object `berry` has look = \"raspberry\"") && err.contains("strawberry"), "{err}");
+}

@@ -94,6 +94,14 @@ fn bad_files_name_file_line_and_problem() {
         "x.toml:5: unknown variant `sphere`, expected `box` or `cylinder`",
     );
     fails(
+        &obj("name = \"a\"\nshape = \"box\"\nsize = [0.1, 0.1, 0.1]\nat = [0.0, 0.0, 0.0]\nlook = \"arch\"\ncolor = [1, 2, 3]"),
+        "x.toml:3: [[object]] `a`: a look is drawn as itself: give look, or color or texture, not both",
+    );
+    fails(
+        &obj("name = \"a\"\nshape = \"box\"\nsize = [0.1, 0.1, 0.1]\nat = [0.0, 0.0, 0.0]\nlook = \"../x\""),
+        "x.toml:3: [[object]] `a`: look = \"../x\" is not an object name",
+    );
+    fails(
         &obj("name = \"a\"\nshape = \"box\"\nsize = [0.1, 0.1]\nat = [0.0, 0.0, 0.0]"),
         "x.toml:3: [[object]] `a`: a box needs size = [x, y, z] of positive numbers, found [0.1, 0.1]",
     );

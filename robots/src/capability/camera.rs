@@ -96,6 +96,8 @@ pub struct RenderObject {
     pub size: [f64; 3],
     pub cylinder: bool,
     pub color: [u8; 3],
+    /// A named object of the renderer to draw instead of the plain shape (a scene's `look`).
+    pub look: Option<String>,
 }
 
 /// What the renderer draws: the table (or floor) plane and the objects on it.

@@ -15,6 +15,8 @@ pub struct SimObject {
     pub position: [f64; 3],
     pub yaw: f64,
     pub color: [u8; 3],
+    /// What a camera renderer draws instead of the plain shape (a scene's `look`).
+    pub look: Option<String>,
     pub graspable: bool,
     /// The part whose gripper holds it, and its pose relative to that part's EE.
     pub carried_by: Option<(usize, Isometry3<f64>)>,
@@ -160,6 +162,7 @@ pub fn place_objects(scene: &Scene) -> Vec<SimObject> {
             position: [o.at[0], o.at[1], 0.0],
             yaw: o.at[2],
             color: o.color.unwrap_or([180, 180, 180]),
+            look: o.look.clone(),
             graspable: o.graspable,
             carried_by: None,
         };
@@ -265,6 +268,7 @@ mod tests {
             position: [x, y, -0.172],
             yaw,
             color: [1, 2, 3],
+            look: None,
             graspable: true,
             carried_by: None,
         }

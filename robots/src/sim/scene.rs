@@ -60,6 +60,10 @@ pub struct SceneObject {
     pub at: [f64; 3],
     pub color: Option<[u8; 3]>,
     pub texture: Option<String>,
+    /// What the camera renderer draws in its place: one of the renderer's named objects (the
+    /// vision renderer's Table 5.1 ten, `tile`, `dome`, `spoon`); the shape and size stay what the
+    /// simulator touches, grasps and ranges against.
+    pub look: Option<String>,
     #[serde(default)]
     pub graspable: bool,
 }
@@ -221,6 +225,13 @@ pub fn parse_scene(file: &str, text: &str) -> Result<Scene, SceneError> {
             return Err(here(format!("at = [x, y, yaw] must be finite numbers, found {:?}", o.at)));
         }
         check_look(&o.texture, &o.color).map_err(here)?;
+        if o.look.is_some() && (o.texture.is_some() || o.color.is_some()) {
+            return Err(here("a look is drawn as itself: give look, or color or texture, not both".into()));
+        }
+        if o.look.as_deref().is_some_and(|l| l.is_empty() || !l.chars().all(|c| c.is_ascii_alphanumeric() || c == '_'))
+        {
+            return Err(here(format!("look = {:?} is not an object name", o.look.as_deref().unwrap_or(""))));
+        }
         if scene.support_height(o.at[0], o.at[1]).is_none() {
             return Err(here(format!(
                 "nothing is under ({}, {}): it is off the table and there is no floor",

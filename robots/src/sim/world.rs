@@ -85,6 +85,7 @@ impl FrameRenderer for FlatRenderer {
                 position: o.at,
                 yaw: o.yaw,
                 color: o.color,
+                look: None,
                 graspable: false,
                 carried_by: None,
             })
@@ -449,6 +450,7 @@ impl SimWorld {
                     size: o.size,
                     cylinder: o.cylinder,
                     color: o.color,
+                    look: o.look.clone(),
                 })
                 .collect(),
             seed: self.scene.seed,
@@ -574,6 +576,7 @@ impl SimWorld {
             position: [x, y, 0.0],
             yaw,
             color: [200, 40, 40],
+            look: None,
             graspable: true,
             carried_by: None,
         };
