@@ -39,6 +39,17 @@ pub(crate) const PRIMS: &[Prim] = &[
     p("exp", &[], "( n -- d )", "e to the power n", |c| unary(c, f64::exp)),
     p("log", &[], "( n -- d )", "natural logarithm (0 log is -inf)", |c| unary(c, f64::ln)),
     p("pow", &[], "( b e -- d )", "b to the power e, as a Double", pow),
+    p(
+        "atan2",
+        &[],
+        "( y x -- rad )",
+        "the angle of the point (x, y) from +x, in (-π, π] (a yaw from a quaternion's z and w: qz qw atan2 2 *)",
+        |c| {
+            let [y, x] = c.numbers::<2>("two numbers")?;
+            c.push_double(y.atan2(x));
+            Ok(())
+        },
+    ),
     p("pi", &[], "( -- d )", "the number π", |c| {
         c.push_double(std::f64::consts::PI);
         Ok(())
