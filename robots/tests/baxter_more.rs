@@ -307,3 +307,38 @@ fn paths_are_followed_in_order_interpolated_and_need_their_marker() {
     assert!(e[0].starts_with("`followPath`"), "{e:?}");
     assert_eq!(stack(&s, 0).len(), 2, "the poses are back on the stack");
 }
+
+#[test]
+fn sim_place_object_moves_a_resting_object_and_refuses_a_held_one() {
+    let mut s = session("baxter_left", Some("raster.toml"));
+    let e = run(&mut s, 0, "0.6 0.4 0.5 \"block\" simPlaceObject \"block\" simObjectPose", 1.0);
+    assert!(e.is_empty(), "{e:?}");
+    let p = top_pose(&s, 0);
+    s.machines[0].clear_stacks();
+    assert!((p[0] - 0.6).abs() < 1e-12 && (p[1] - 0.4).abs() < 1e-12 && (p[2] + 0.172).abs() < 1e-12, "{p:?}");
+    let yaw = 2.0 * p[5].atan2(p[6]);
+    assert!((yaw - 0.5).abs() < 1e-9, "{p:?}");
+    for (text, want) in [
+        ("0.6 0.4 0 \"nothing\" simPlaceObject", "no object named `nothing`"),
+        ("0.6 nan 0 \"block\" simPlaceObject", "y"),
+        ("0.6 0.4 \"x\" \"block\" simPlaceObject", "expected three numbers and a name"),
+    ] {
+        let e = run(&mut s, 0, text, 1.0);
+        assert!(e.len() == 1 && e[0].contains("simPlaceObject") && e[0].contains(want), "{text}: {e:?}");
+        assert!(!stack(&s, 0).is_empty(), "the arguments stay: {text}");
+        s.machines[0].clear_stacks();
+    }
+    // Grasped (the gripper closes on it where it now rests), it cannot be placed.
+    let e = run(
+        &mut s,
+        0,
+        "0.6 0.4 0.2163 0 1 0 0 createEEPose assumePose waitUntilAtCurrentPosition openGripper \
+         waitUntilGripperNotMoving touchDown closeGripper waitUntilGripperNotMoving isGripperGripping",
+        20.0,
+    );
+    assert!(e.is_empty(), "{e:?}");
+    assert_eq!(num(stack(&s, 0).last().unwrap()), 1.0, "holding the block");
+    s.machines[0].clear_stacks();
+    let e = run(&mut s, 0, "0.5 0.5 0 \"block\" simPlaceObject", 1.0);
+    assert!(e.len() == 1 && e[0].contains("`block` is in a gripper"), "{e:?}");
+}

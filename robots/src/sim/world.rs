@@ -585,6 +585,23 @@ impl SimWorld {
         Ok(())
     }
 
+    /// `simPlaceObject`: an object not in a gripper moved to rest at (x, y) with `yaw`, on the
+    /// highest surface under it (like a hand putting it there between trials).
+    pub fn place_object(&mut self, name: &str, x: f64, y: f64, yaw: f64) -> Result<(), String> {
+        let Some(k) = self.objects.iter().position(|o| o.name == name) else {
+            return Err(format!("no object named `{name}` in the scene"));
+        };
+        if self.objects[k].carried_by.is_some() {
+            return Err(format!("`{name}` is in a gripper"));
+        }
+        let mut o = self.objects.remove(k);
+        o.position = [x, y, 0.0];
+        o.yaw = yaw;
+        o.position[2] = rest_height(&self.scene, &self.objects, &o, f64::INFINITY);
+        self.objects.insert(k, o);
+        Ok(())
+    }
+
     /// `simRemoveObject`; a held object is let go first.
     pub fn remove_object(&mut self, name: &str) -> Result<(), String> {
         let Some(k) = self.objects.iter().position(|o| o.name == name) else {

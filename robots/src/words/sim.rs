@@ -1,4 +1,4 @@
-//! The sim-only words (§6.7, capability `sim`): time, object poses, spawning and removing boxes,
+//! The sim-only words (§6.7, capability `sim`): time, object poses, spawning, placing and removing objects,
 //! pushing and blocking this part, for tests written in Back.
 
 use super::state::RobotRef;
@@ -62,6 +62,25 @@ pub const WORDS: &[RobotWord] = &[
             let res = s.world().lock().map_err(|_| stopped(c))?.spawn_box(&name, [v[0], v[1], v[2]], v[3], v[4], v[5]);
             res.map_err(|m| c.error(m))?;
             c.drop_args(7);
+            Ok(())
+        },
+    ),
+    w(
+        "simPlaceObject",
+        "( x y yaw \"name\" -- )",
+        SIM,
+        "move an object (not one in a gripper) to rest at (x, y) with yaw, on the highest surface under it",
+        |c, r| {
+            let (v, name) = c.check(4, "three numbers and a name", |a| {
+                Some(([a[0].as_f64()?, a[1].as_f64()?, a[2].as_f64()?], a[3].as_str()?.to_string()))
+            })?;
+            for (n, x) in ["x", "y", "yaw"].iter().zip(v) {
+                crate::capability::finite(n, x).map_err(|e| fail(c, e))?;
+            }
+            let s = sim(c, r)?;
+            let res = s.world().lock().map_err(|_| stopped(c))?.place_object(&name, v[0], v[1], v[2]);
+            res.map_err(|m| c.error(m))?;
+            c.drop_args(4);
             Ok(())
         },
     ),
