@@ -450,3 +450,17 @@ fn a_raster_of_heights_becomes_a_north_up_colormap_png() {
     }
     assert!(!d.join("x.png").exists());
 }
+
+#[test]
+fn clear_models_forgets_every_model() {
+    let d = scratch("clear_models");
+    let (mut vm, _) = machine(&d);
+    let program = "\"ci_wrist\" lf.setCamera 200 sceneSetAngularApertureRows 320 sceneSetAngularApertureCols
+        \"flat\" \"spiral 24\" 3 lf.synthStream pop 0 lf.render sceneSetBackgroundFromObserved clearStreamBuffers
+        \"clampS\" \"spiral 24\" 4 lf.synthStream pop 0 lf.render tableUpdateMaps \"clampS\" lf.captureModel
+        lf.modelCount lf.clearModels lf.modelCount";
+    assert_eq!(run(&mut vm, program), None);
+    assert_eq!(stack(&vm), ["1", "0"]);
+    let e = run(&mut vm, "\"clampS\" lf.localize").unwrap();
+    assert!(e.contains("clampS"), "{e}");
+}

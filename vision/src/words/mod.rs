@@ -1561,6 +1561,11 @@ const WORDS: &[VisionWord] = &[
         c.drop_args(1);
         Ok(())
     }),
+    w("lf.clearModels", "( -- )", "forget every captured or loaded model (and the objects placed from them)", |_, s| {
+        s.models.clear();
+        s.placed.clear();
+        Ok(())
+    }),
     w("lf.modelCount", "( -- n )", "the models captured or loaded", |c, s| {
         c.push_int(s.models.len() as i64);
         Ok(())
