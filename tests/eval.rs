@@ -19,10 +19,10 @@ fn eval(name: &str, args: &[&str]) -> (String, String, Option<i32>, std::path::P
     (text(&o.stdout), text(&o.stderr), o.status.code(), out)
 }
 
-/// The table's rows (after the header and the rule) split into cells.
-fn rows(table: &str) -> Vec<Vec<String>> {
-    table
-        .lines()
+/// The rows of the figures' table (after its header and rule) split into cells.
+fn rows(out: &str) -> Vec<Vec<String>> {
+    out.lines()
+        .skip_while(|l| !l.starts_with("program "))
         .skip(2)
         .take_while(|l| !l.starts_with("files: "))
         .map(|l| l.split(" | ").map(|c| c.trim().to_string()).collect())
@@ -53,7 +53,7 @@ fn every_program_runs_and_meets_its_targets_at_two_seeds() {
             assert!(r[5] == "PASS" || r[5] == "REPORTED", "seed {seed}: {r:?}");
         }
         let programs: Vec<&str> = rows.iter().map(|r| r[0].as_str()).collect();
-        for p in ["raster", "light-field", "infinite-scan", "two-arms", "pr2", "aibo", "drone"] {
+        for p in ["raster", "light-field", "infinite-scan", "table-5.1", "two-arms", "pr2", "aibo", "drone"] {
             assert!(programs.contains(&p), "{p} missing:\n{out}");
         }
         // The figures are measurements, not constants: the raster's noisy IR leaves a small error,
@@ -62,6 +62,13 @@ fn every_program_runs_and_meets_its_targets_at_two_seeds() {
         assert!(rms > 0.1 && rms <= 2.0, "{rms}");
         let sharper = number(&row(&rows, "light-field", "box top sharper")[2]);
         assert!(sharper >= 2.0, "{sharper}");
+        // The reduced Table 5.1 run localizes to under 3 mm, and its report has a row per object.
+        let error = number(&row(&rows, "table-5.1", "mean localization error")[2]);
+        assert!(error > 0.0 && error < 3.0, "{error}");
+        assert!(out.contains("Table 5.1 (simulated)"), "{out}");
+        for object in ["clampS ", "strawberry ", "duploY "] {
+            assert!(out.lines().any(|l| l.starts_with(object) && l.contains(" cm |")), "{object}:\n{out}");
+        }
         // The Infinite Scan saved one model per block (two blocks in the quick run).
         for model in ["object1", "object2"] {
             assert!(dir.join("objects").join(model).join("model.lfmodel").is_file(), "{model}");

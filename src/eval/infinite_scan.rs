@@ -3,7 +3,7 @@
 //! configuration whose support lies where the block truly lay and is about its size.
 
 use super::harness::{Rng, Sim};
-use super::{Figure, Setup};
+use super::{Figure, Outcome, Setup};
 use back_robots::sim::SimEvent;
 use back_vision::grid::MapFile;
 
@@ -15,8 +15,8 @@ const OUTPUT: [f64; 2] = [0.475, 0.36875];
 /// The program's grid cell (m).
 const CELL: f64 = 0.002;
 
-pub fn run(setup: &Setup) -> Vec<Figure> {
-    measure(setup).unwrap_or_else(|e| vec![Figure::broken(NAME, &e)])
+pub fn run(setup: &Setup) -> Outcome {
+    measure(setup).unwrap_or_else(|e| vec![Figure::broken(NAME, &e)]).into()
 }
 
 fn scene(rng: &mut Rng, n: usize) -> (String, Vec<[f64; 3]>) {

@@ -4,7 +4,7 @@
 //! photograph at the table's height.
 
 use super::harness::{numbers, Rng, Sim};
-use super::{Figure, Setup};
+use super::{Figure, Outcome, Setup};
 use nalgebra::Point3;
 
 const NAME: &str = "light-field";
@@ -16,8 +16,8 @@ const CENTRE: [f64; 2] = [0.57, 0.48];
 const SAMPLE_STEP: f64 = 0.004;
 const SAMPLE_HALF: f64 = 0.08;
 
-pub fn run(setup: &Setup) -> Vec<Figure> {
-    measure(setup).unwrap_or_else(|e| vec![Figure::broken(NAME, &e)])
+pub fn run(setup: &Setup) -> Outcome {
+    measure(setup).unwrap_or_else(|e| vec![Figure::broken(NAME, &e)]).into()
 }
 
 /// The box whose top the program refocuses on.

@@ -3,7 +3,7 @@
 //! Every goal comes from the seed; every figure is read from the simulator's truth.
 
 use super::harness::{numbers, Rng, Sim};
-use super::{Figure, Setup};
+use super::{Figure, Outcome, Setup};
 use back_robots::capability::AIBO_JOINTS;
 use back_robots::sim::{PartModel, SimEvent};
 use std::f64::consts::PI;
@@ -31,8 +31,8 @@ fn reseeded(text: &str, rng: &mut Rng) -> String {
         .join("\n")
 }
 
-fn wrap(name: &'static str, result: Result<Vec<Figure>, String>) -> Vec<Figure> {
-    result.unwrap_or_else(|e| vec![Figure::broken(name, &e)])
+fn wrap(name: &'static str, result: Result<Vec<Figure>, String>) -> Outcome {
+    result.unwrap_or_else(|e| vec![Figure::broken(name, &e)]).into()
 }
 
 fn mm(a: [f64; 2], b: [f64; 2]) -> f64 {
@@ -45,7 +45,7 @@ fn degrees_between(a: f64, b: f64) -> f64 {
     (if d > PI { d - 2.0 * PI } else { d }).to_degrees()
 }
 
-pub fn two_arms(setup: &Setup) -> Vec<Figure> {
+pub fn two_arms(setup: &Setup) -> Outcome {
     wrap("two-arms", measure_two_arms(setup))
 }
 
@@ -116,7 +116,7 @@ fn measure_two_arms(setup: &Setup) -> Result<Vec<Figure>, String> {
     Ok(figures)
 }
 
-pub fn pr2(setup: &Setup) -> Vec<Figure> {
+pub fn pr2(setup: &Setup) -> Outcome {
     wrap("pr2", measure_pr2(setup))
 }
 
@@ -171,7 +171,7 @@ fn measure_pr2(setup: &Setup) -> Result<Vec<Figure>, String> {
     Ok(figures)
 }
 
-pub fn aibo(setup: &Setup) -> Vec<Figure> {
+pub fn aibo(setup: &Setup) -> Outcome {
     wrap("aibo", measure_aibo(setup))
 }
 
@@ -221,7 +221,7 @@ fn measure_aibo(setup: &Setup) -> Result<Vec<Figure>, String> {
     ])
 }
 
-pub fn drone(setup: &Setup) -> Vec<Figure> {
+pub fn drone(setup: &Setup) -> Outcome {
     wrap("drone", measure_drone(setup))
 }
 

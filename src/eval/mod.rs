@@ -6,6 +6,7 @@ mod figures;
 mod harness;
 mod infinite_scan;
 mod light_field;
+mod localize_pick;
 mod machines;
 mod raster;
 
@@ -27,17 +28,30 @@ pub struct Setup {
     pub out: PathBuf,
 }
 
+/// What one program measured: its rows, and a report of its own (Table 5.1) when it has one.
+pub struct Outcome {
+    pub figures: Vec<Figure>,
+    pub report: Option<String>,
+}
+
+impl From<Vec<Figure>> for Outcome {
+    fn from(figures: Vec<Figure>) -> Outcome {
+        Outcome { figures, report: None }
+    }
+}
+
 /// One program of the evaluation: its `.back` file runs on the simulator and `run` measures
 /// what it did.
 struct Program {
     name: &'static str,
-    run: fn(&Setup) -> Vec<Figure>,
+    run: fn(&Setup) -> Outcome,
 }
 
 const PROGRAMS: &[Program] = &[
     Program { name: "raster", run: raster::run },
     Program { name: "light-field", run: light_field::run },
     Program { name: "infinite-scan", run: infinite_scan::run },
+    Program { name: "table-5.1", run: localize_pick::run },
     Program { name: "two-arms", run: machines::two_arms },
     Program { name: "pr2", run: machines::pr2 },
     Program { name: "aibo", run: machines::aibo },
@@ -105,14 +119,19 @@ pub fn main(args: &[String]) -> i32 {
     let bar = back_vision::progress_bar::Bar::new(0, "programs");
     bar.start("back eval", chosen.len() as u64);
     let mut all = vec![];
+    let mut reports = vec![];
     for p in chosen {
         let started = std::time::Instant::now();
-        let figures = (p.run)(&setup);
+        let outcome = (p.run)(&setup);
         eprintln!("back eval: {} took {:.1} s", p.name, started.elapsed().as_secs_f64());
-        all.extend(figures);
+        all.extend(outcome.figures);
+        reports.extend(outcome.report);
         bar.advance(1);
     }
     bar.finish();
+    for r in &reports {
+        println!("{r}");
+    }
     print!("{}", figures::table(&all));
     println!("files: {}", setup.out.display());
     i32::from(all.iter().any(|f| f.status == Status::Fail))

@@ -3,7 +3,7 @@
 //! point, with the height the sensor's ray truly meets there.
 
 use super::harness::{rows, Rng, Sim};
-use super::{Figure, Setup};
+use super::{Figure, Outcome, Setup};
 use nalgebra::Point3;
 
 const NAME: &str = "raster";
@@ -18,8 +18,8 @@ const SURFACE_Z: f64 = -0.172;
 const CONFIG: &str = include_str!("../../robots/configs/baxter_left.toml");
 const NOISE: (&str, &str) = ("max_range = 0.4 }", "max_range = 0.4, noise_sigma = 0.001 }");
 
-pub fn run(setup: &Setup) -> Vec<Figure> {
-    measure(setup).unwrap_or_else(|e| vec![Figure::broken(NAME, &e)])
+pub fn run(setup: &Setup) -> Outcome {
+    measure(setup).unwrap_or_else(|e| vec![Figure::broken(NAME, &e)]).into()
 }
 
 /// The scene: Baxter's table with a box and a cylinder inside the scanned square.

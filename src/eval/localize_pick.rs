@@ -1,0 +1,306 @@
+//! The localization-and-picking program (`examples/localize_and_pick.back`, Table 5.1): the
+//! Table 5.1 objects, each drawn by the vision renderer (`look`) on a simulated box or cylinder
+//! of its footprint, are localized by synthetic photography and servoing at seeded poses, alone
+//! and with two others around them, and picked; every estimate and pick is checked against the
+//! simulator's truth, and a report in Table 5.1's columns is printed.
+
+use super::harness::{Rng, Sim};
+use super::{Figure, Outcome, Setup};
+use back_lang::Value;
+use back_robots::sim::SimEvent;
+use std::f64::consts::PI;
+
+const NAME: &str = "table-5.1";
+const PROGRAM: &str = include_str!("../../examples/localize_and_pick.back");
+const WORKSPACE: [f64; 2] = [0.6, 0.3];
+/// Trial poses lie within this of the workspace's middle.
+const SPREAD: f64 = 0.04;
+
+/// A Table 5.1 object as the simulator holds it: the footprint the fingers close on (for the
+/// `arch`, its long bar) and its height.
+struct Body {
+    name: &'static str,
+    cylinder: bool,
+    /// Box x, y, z; a cylinder's diameter in x (and y) and height in z.
+    size: [f64; 3],
+}
+
+const BODIES: &[Body] = &[
+    Body { name: "banana", cylinder: false, size: [0.12, 0.03, 0.036] },
+    Body { name: "clampL", cylinder: false, size: [0.09, 0.035, 0.035] },
+    Body { name: "clampS", cylinder: false, size: [0.06, 0.025, 0.019] },
+    Body { name: "arch", cylinder: false, size: [0.06, 0.015, 0.031] },
+    Body { name: "duploY", cylinder: false, size: [0.032, 0.032, 0.043] },
+    Body { name: "duploTall", cylinder: false, size: [0.032, 0.032, 0.12] },
+    Body { name: "mustard", cylinder: false, size: [0.095, 0.055, 0.193] },
+    Body { name: "padlock", cylinder: true, size: [0.05, 0.05, 0.029] },
+    Body { name: "duckie", cylinder: true, size: [0.038, 0.038, 0.042] },
+    Body { name: "strawberry", cylinder: true, size: [0.044, 0.044, 0.044] },
+];
+
+impl Body {
+    /// The turn that maps the footprint onto itself: π for a box, π/2 for a square.
+    fn symmetry(&self) -> f64 {
+        if (self.size[0] - self.size[1]).abs() < 1e-9 {
+            PI / 2.0
+        } else {
+            PI
+        }
+    }
+
+    /// Half the diagonal of the footprint: the radius that holds it.
+    fn bound(&self) -> f64 {
+        if self.cylinder {
+            self.size[0] / 2.0
+        } else {
+            self.size[0].hypot(self.size[1]) / 2.0
+        }
+    }
+}
+
+/// A placement: object, x, y, yaw.
+#[derive(Clone)]
+struct Pose(&'static str, f64, f64, f64);
+
+struct Trial {
+    target: Pose,
+    clutter: Vec<Pose>,
+}
+
+pub fn run(setup: &Setup) -> Outcome {
+    measure(setup).unwrap_or_else(|e| vec![Figure::broken(NAME, &e)].into())
+}
+
+fn scene(rng: &mut Rng, bodies: &[&Body]) -> Result<String, String> {
+    let mut text = format!(
+        "# The localization-and-picking program's scene (written by `back eval`): the objects at their\n\
+         # parking places, away from the workspace at ({}, {}).\nseed = {}\n\
+         table = {{ surface_z = -0.172, extent = [[-1.0, 1.5], [-1.5, 1.5]], texture = \"magic_paper\" }}\n\
+         floor = {{ z = -0.9 }}\n",
+        WORKSPACE[0],
+        WORKSPACE[1],
+        rng.next_u64() % 1000
+    );
+    for (k, b) in bodies.iter().enumerate() {
+        let height = back_vision::scene::object_kind(b.name).ok_or(format!("no renderer object {}", b.name))?.height;
+        if (height - b.size[2]).abs() > 1e-9 {
+            return Err(format!("{}: the body is {} m tall, its look {height} m", b.name, b.size[2]));
+        }
+        let (shape, size) = if b.cylinder {
+            ("cylinder", format!("[{}, {}]", b.size[0], b.size[2]))
+        } else {
+            ("box", format!("[{}, {}, {}]", b.size[0], b.size[1], b.size[2]))
+        };
+        text.push_str(&format!(
+            "\n[[object]]\nname = \"{}\"\nshape = \"{shape}\"\nsize = {size}\nat = [{:.3}, 0.8, 0.0]\nlook = \"{}\"\ngraspable = true\n",
+            b.name,
+            0.1 + 0.14 * k as f64,
+            b.name
+        ));
+    }
+    Ok(text)
+}
+
+/// The trials of every object: `plain` alone and `cluttered` with two others around it.
+fn trials(rng: &mut Rng, bodies: &[&Body], plain: usize, cluttered: usize) -> Vec<Trial> {
+    let mut out = vec![];
+    for (k, b) in bodies.iter().enumerate() {
+        for t in 0..plain + cluttered {
+            let at = |rng: &mut Rng| rng.uniform(-SPREAD, SPREAD);
+            let target = Pose(b.name, WORKSPACE[0] + at(rng), WORKSPACE[1] + at(rng), rng.uniform(-PI, PI));
+            let mut clutter = vec![];
+            if t >= plain && bodies.len() > 1 {
+                let first = rng.uniform(-PI, PI);
+                for (n, turn) in [0.0, PI + rng.uniform(-PI / 4.0, PI / 4.0)].into_iter().enumerate() {
+                    let o = bodies[(k + 1 + n) % bodies.len()];
+                    if o.name == b.name {
+                        continue;
+                    }
+                    let d = b.bound() + o.bound() + 0.01;
+                    let dir = first + turn;
+                    clutter.push(Pose(
+                        o.name,
+                        target.1 + d * dir.cos(),
+                        target.2 + d * dir.sin(),
+                        rng.uniform(-PI, PI),
+                    ));
+                }
+            }
+            out.push(Trial { target, clutter });
+        }
+    }
+    out
+}
+
+fn pose_text(p: &Pose) -> String {
+    format!("\"{}\" {:.5} {:.5} {:.5}", p.0, p.1, p.2, p.3)
+}
+
+/// One row of the program's `trialResults`: ( name x y θ objectsInView classifiedAs picked ).
+struct Result5 {
+    x: f64,
+    y: f64,
+    theta: f64,
+    classified: String,
+    picked: bool,
+}
+
+fn parse_results(v: &Value) -> Option<Vec<Result5>> {
+    v.as_list()?
+        .elems
+        .iter()
+        .map(|r| {
+            let e = &r.as_list()?.elems;
+            Some(Result5 {
+                x: e.get(1)?.as_f64()?,
+                y: e.get(2)?.as_f64()?,
+                theta: e.get(3)?.as_f64()?,
+                classified: e.get(5)?.as_str()?.to_string(),
+                picked: e.get(6)?.as_f64()? != 0.0,
+            })
+        })
+        .collect()
+}
+
+/// The mean and the half-width of its 95 % interval (1.96 standard errors).
+fn mean_ci(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n.max(1.0);
+    let var = if v.len() > 1 { v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0) } else { 0.0 };
+    (mean, 1.96 * (var / n.max(1.0)).sqrt())
+}
+
+fn measure(setup: &Setup) -> Result<Outcome, String> {
+    let mut rng = Rng::new(setup.seed, NAME);
+    // The quick run: three objects, one trial alone and one among the other two, and shorter
+    // scans (two turns of 2 cm steps instead of three of 1.5 cm).
+    let (names, plain, cluttered, error_target, scan): (&[&str], usize, usize, f64, (u32, f64)) = if setup.quick {
+        (&["clampS", "strawberry", "duploY"], 1, 1, 3.0, (2, 0.02))
+    } else {
+        (&[], 25, 5, 2.0, (3, 0.015))
+    };
+    let bodies: Vec<&Body> = BODIES.iter().filter(|b| names.is_empty() || names.contains(&b.name)).collect();
+    let path = setup.out.join("scenes/table_5_1.toml");
+    std::fs::write(&path, scene(&mut rng, &bodies)?).map_err(|e| format!("cannot write the scene: {e}"))?;
+    let trials = trials(&mut rng, &bodies, plain, cluttered);
+    let mut sim = Sim::start("baxter_left", &path)?;
+    let m = sim.machine("baxter_left")?;
+    let objects: String = bodies.iter().map(|b| format!("\"{}\" ", b.name)).collect();
+    let list: String = trials
+        .iter()
+        .map(|t| {
+            let clutter: String = t.clutter.iter().map(|c| format!("( {} ) ", pose_text(c))).collect();
+            format!("( {} ( {clutter}) ) ", pose_text(&t.target))
+        })
+        .collect();
+    let params = format!(
+        "( {objects}) \"objectNames\" store ( {list}) \"trials\" store {} \"workspaceX\" store {} \"workspaceY\" store \
+         {} \"scanTurns\" store {} \"scanStep\" store",
+        WORKSPACE[0], WORKSPACE[1], scan.0, scan.1
+    );
+    sim.run(m, "<eval>", &params, 5.0)?;
+    sim.run(m, "examples/localize_and_pick.back", PROGRAM, 7200.0)?;
+    let results = parse_results(&sim.var(m, "trialResults")?).ok_or("`trialResults` is not a list of results")?;
+    if results.len() != trials.len() {
+        return Err(format!("{} results for {} trials", results.len(), trials.len()));
+    }
+    let picked_events = sim.world()?.events.iter().filter(|e| matches!(e, SimEvent::Picked { .. })).count();
+
+    let mut report = String::from(
+        "Table 5.1 (simulated): localization by synthetic photography and servoing, and picking\n\
+         object     | height  | error mean ± 95 % (mm) | yaw error (°) | detection | pick   | clutter pick\n\
+         ---------- | ------- | ---------------------- | ------------- | --------- | ------ | ------------\n",
+    );
+    let mut figures = vec![];
+    let (mut all_errors, mut picks, mut clutter_picks, mut detections) = (vec![], 0, 0, 0);
+    let mut worst_yaw: f64 = 0.0;
+    for b in &bodies {
+        let mine: Vec<(&Trial, &Result5)> = trials.iter().zip(&results).filter(|(t, _)| t.target.0 == b.name).collect();
+        let errors: Vec<f64> = mine.iter().map(|(t, r)| 1e3 * (r.x - t.target.1).hypot(r.y - t.target.2)).collect();
+        let yaw: Vec<f64> = mine
+            .iter()
+            .map(|(t, r)| {
+                // Modulo the outline's symmetry: a half turn (a quarter for a square), which the
+                // fingers do not mind either.
+                let period = b.symmetry();
+                let d = (r.theta - t.target.3).rem_euclid(period);
+                d.min(period - d).to_degrees()
+            })
+            .collect();
+        let (mean, ci) = mean_ci(&errors);
+        // Detection is classification of the object alone (the best model of all names it).
+        let detected =
+            mine.iter().filter(|(t, r)| t.clutter.is_empty() && r.classified.split('#').next() == Some(b.name)).count();
+        let picked = mine.iter().filter(|(t, r)| t.clutter.is_empty() && r.picked).count();
+        let picked_clutter = mine.iter().filter(|(t, r)| !t.clutter.is_empty() && r.picked).count();
+        let yaw_shown = if b.cylinder {
+            "— (cylinder)".to_string()
+        } else {
+            worst_yaw = yaw.iter().copied().fold(worst_yaw, f64::max);
+            format!("{:.1}", mean_ci(&yaw).0)
+        };
+        report.push_str(&format!(
+            "{:<10} | {:>4.1} cm | {:>6.2} ± {:<13.2} | {:<13} | {:>3}/{:<5} | {:>3}/{:<4} | {:>3}/{}\n",
+            b.name,
+            100.0 * b.size[2],
+            mean,
+            ci,
+            yaw_shown,
+            detected,
+            plain,
+            picked,
+            plain,
+            picked_clutter,
+            cluttered
+        ));
+        all_errors.extend(errors);
+        picks += picked;
+        clutter_picks += picked_clutter;
+        detections += detected;
+    }
+    let n = bodies.len();
+    let (mean, _) = mean_ci(&all_errors);
+    let mut sorted = all_errors.clone();
+    sorted.sort_by(f64::total_cmp);
+    let p95 = sorted.get(((sorted.len() as f64 * 0.95).ceil() as usize).saturating_sub(1)).copied().unwrap_or(f64::NAN);
+    figures.push(
+        Figure::at_most(
+            NAME,
+            &format!("mean localization error, {} trials", all_errors.len()),
+            mean,
+            error_target,
+            " mm",
+            2,
+        )
+        .dissertation("about 2 mm"),
+    );
+    figures.push(Figure::reported(NAME, "95th percentile localization error", format!("{p95:.2} mm")));
+    figures.push(Figure::at_most(
+        NAME,
+        "worst yaw error, modulo the outline's symmetry (not cylinders)",
+        worst_yaw,
+        10.0,
+        "°",
+        1,
+    ));
+    let pct = |k: usize, of: usize| 100.0 * k as f64 / of.max(1) as f64;
+    figures.push(Figure::at_least(
+        NAME,
+        "detection (classified right, alone)",
+        pct(detections, n * plain),
+        90.0,
+        " %",
+        1,
+    ));
+    figures.push(Figure::at_least(NAME, "pick accuracy", pct(picks, n * plain), 90.0, " %", 1));
+    figures.push(Figure::at_least(NAME, "clutter pick accuracy", pct(clutter_picks, n * cluttered), 80.0, " %", 1));
+    let reported_picks = picks + clutter_picks;
+    figures.push(Figure::check(
+        NAME,
+        "picks the program saw = picks the simulator saw",
+        format!("{reported_picks} = {picked_events}"),
+        "equal",
+        reported_picks == picked_events,
+    ));
+    Ok(Outcome { figures, report: Some(report) })
+}
