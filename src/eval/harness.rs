@@ -142,3 +142,55 @@ pub fn numbers(v: &Value) -> Option<Vec<f64>> {
 pub fn rows(v: &Value) -> Option<Vec<Vec<f64>>> {
     v.as_list()?.elems.iter().map(numbers).collect()
 }
+
+/// What a scene object is to the simulator: a box (x, y, z) or a cylinder (diameter, height).
+#[derive(Clone, Copy)]
+pub enum Solid {
+    Box([f64; 3]),
+    Cylinder(f64, f64),
+}
+
+/// How the camera sees a scene object: a colour, or a named object of the vision renderer.
+pub enum Look<'a> {
+    Color([u64; 3]),
+    Named(&'a str),
+}
+
+/// A scene file on Baxter's table (robots.md §3.4), object by object, seeded from the program's
+/// generator.
+pub struct TableScene(String);
+
+impl TableScene {
+    pub fn new(about: &str, rng: &mut Rng) -> TableScene {
+        TableScene(format!(
+            "# {about} (written by `back eval`).\nseed = {}\n\
+             table = {{ surface_z = -0.172, extent = [[-1.0, 1.5], [-1.5, 1.5]], texture = \"magic_paper\" }}\n\
+             floor = {{ z = -0.9 }}\n",
+            rng.next_u64() % 1000
+        ))
+    }
+
+    /// One object at (x, y) with `yaw`; graspable.
+    pub fn object(&mut self, name: &str, solid: Solid, at: [f64; 2], yaw: f64, look: Look) -> &mut TableScene {
+        let (shape, size) = match solid {
+            Solid::Box([x, y, z]) => ("box", format!("[{x:.4}, {y:.4}, {z:.4}]")),
+            Solid::Cylinder(d, h) => ("cylinder", format!("[{d:.4}, {h:.4}]")),
+        };
+        let look = match look {
+            Look::Color([r, g, b]) => format!("color = [{r}, {g}, {b}]"),
+            Look::Named(n) => format!("look = \"{n}\""),
+        };
+        self.0.push_str(&format!(
+            "\n[[object]]\nname = \"{name}\"\nshape = \"{shape}\"\nsize = {size}\nat = [{:.5}, {:.5}, {yaw:.4}]\n{look}\ngraspable = true\n",
+            at[0], at[1]
+        ));
+        self
+    }
+
+    /// Writes the scene to `scenes/NAME` under the output folder; its path.
+    pub fn write(&self, setup: &super::Setup, name: &str) -> Result<std::path::PathBuf, String> {
+        let path = setup.out.join("scenes").join(name);
+        std::fs::write(&path, &self.0).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        Ok(path)
+    }
+}

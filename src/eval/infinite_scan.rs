@@ -2,7 +2,7 @@
 //! on the input pile; every block must end on the output pile, with one saved object model per
 //! configuration whose support lies where the block truly lay and is about its size.
 
-use super::harness::{Rng, Sim};
+use super::harness::{Look, Rng, Sim, Solid, TableScene};
 use super::{Figure, Outcome, Setup};
 use back_robots::sim::SimEvent;
 use back_vision::grid::MapFile;
@@ -19,42 +19,25 @@ pub fn run(setup: &Setup) -> Outcome {
     measure(setup).unwrap_or_else(|e| vec![Figure::broken(NAME, &e)]).into()
 }
 
-fn scene(rng: &mut Rng, n: usize) -> (String, Vec<[f64; 3]>) {
-    let mut text = format!(
-        "# The Infinite Scan program's scene (written by `back eval`): blocks on the input pile.\nseed = {}\n\
-         table = {{ surface_z = -0.172, extent = [[-1.0, 1.5], [-1.5, 1.5]], texture = \"magic_paper\" }}\n\
-         floor = {{ z = -0.9 }}\n",
-        rng.next_u64() % 1000
-    );
+fn scene(rng: &mut Rng, n: usize) -> (TableScene, Vec<[f64; 3]>) {
+    let mut scene = TableScene::new("The Infinite Scan program's scene: blocks on the input pile", rng);
     let mut sizes = vec![];
     for k in 0..n {
         // 5 cm across the fingers (the IR ray, 2 cm off the hand's axis, must still meet it).
         let size = [rng.uniform(0.07, 0.085), 0.05, rng.uniform(0.035, 0.06)];
         let colour = [0, 1, 2].map(|_| 40 + rng.next_u64() % 180);
-        text.push_str(&format!(
-            "\n[[object]]\nname = \"block{}\"\nshape = \"box\"\nsize = [{:.4}, {:.4}, {:.4}]\nat = [{:.5}, {:.5}, 0.0]\n\
-             color = [{}, {}, {}]\ngraspable = true\n",
-            k + 1,
-            size[0],
-            size[1],
-            size[2],
-            INPUT[0] + 0.1 * k as f64,
-            INPUT[1],
-            colour[0],
-            colour[1],
-            colour[2]
-        ));
+        let at = [INPUT[0] + 0.1 * k as f64, INPUT[1]];
+        scene.object(&format!("block{}", k + 1), Solid::Box(size), at, 0.0, Look::Color(colour));
         sizes.push(size);
     }
-    (text, sizes)
+    (scene, sizes)
 }
 
 fn measure(setup: &Setup) -> Result<Vec<Figure>, String> {
     let mut rng = Rng::new(setup.seed, NAME);
     let (n, configurations) = if setup.quick { (2, 1) } else { (3, 2) };
-    let (text, sizes) = scene(&mut rng, n);
-    let path = setup.out.join("scenes/infinite_scan.toml");
-    std::fs::write(&path, text).map_err(|e| format!("cannot write the scene: {e}"))?;
+    let (scene, sizes) = scene(&mut rng, n);
+    let path = scene.write(setup, "infinite_scan.toml")?;
     let mut sim = Sim::start("baxter_left", &path)?;
     let m = sim.machine("baxter_left")?;
     // One slot more than there are blocks: the program must find the pile empty by looking.

@@ -3,13 +3,12 @@
 //! objects' true heights, and the refocused photograph's sharpness over the box's top with the
 //! photograph at the table's height.
 
-use super::harness::{numbers, Rng, Sim};
+use super::harness::{numbers, Look, Rng, Sim, Solid, TableScene};
 use super::{Figure, Outcome, Setup};
 use nalgebra::Point3;
 
 const NAME: &str = "light-field";
 const PROGRAM: &str = include_str!("../../examples/light_field_refocus.back");
-const SURFACE_Z: f64 = -0.172;
 /// The middle of the scan (base frame = world for `baxter_left`'s table).
 const CENTRE: [f64; 2] = [0.57, 0.48];
 /// Depth samples: every 4 mm over the middle 16 cm of the 20 cm map.
@@ -26,37 +25,24 @@ struct Placed {
     size: [f64; 3],
 }
 
-fn scene(rng: &mut Rng) -> (String, Placed) {
+fn scene(rng: &mut Rng) -> (TableScene, Placed) {
     let phi = rng.uniform(0.0, std::f64::consts::TAU);
     let r = 0.035;
     let a = [CENTRE[0] + r * phi.cos(), CENTRE[1] + r * phi.sin()];
     let b = [CENTRE[0] - r * phi.cos(), CENTRE[1] - r * phi.sin()];
     let size = [rng.uniform(0.035, 0.05), rng.uniform(0.035, 0.05), rng.uniform(0.025, 0.06)];
     let yaw = rng.uniform(0.0, std::f64::consts::FRAC_PI_2);
-    let (d, h) = (rng.uniform(0.025, 0.035), rng.uniform(0.015, 0.06));
-    let text = format!(
-        "# The light-field program's scene (written by `back eval`).\nseed = {}\n\
-         table = {{ surface_z = {SURFACE_Z}, extent = [[-1.0, 1.5], [-1.5, 1.5]], texture = \"magic_paper\" }}\n\
-         floor = {{ z = -0.9 }}\n\n\
-         [[object]]\nname = \"box\"\nshape = \"box\"\nsize = [{:.4}, {:.4}, {:.4}]\nat = [{:.4}, {:.4}, {yaw:.4}]\ncolor = [200, 40, 40]\n\n\
-         [[object]]\nname = \"can\"\nshape = \"cylinder\"\nsize = [{d:.4}, {h:.4}]\nat = [{:.4}, {:.4}, 0.0]\ncolor = [40, 80, 200]\n",
-        rng.next_u64() % 1000,
-        size[0],
-        size[1],
-        size[2],
-        a[0],
-        a[1],
-        b[0],
-        b[1],
-    );
-    (text, Placed { centre: a, size })
+    let can = Solid::Cylinder(rng.uniform(0.025, 0.035), rng.uniform(0.015, 0.06));
+    let mut scene = TableScene::new("The light-field program's scene", rng);
+    scene.object("box", Solid::Box(size), a, yaw, Look::Color([200, 40, 40]));
+    scene.object("can", can, b, 0.0, Look::Color([40, 80, 200]));
+    (scene, Placed { centre: a, size })
 }
 
 fn measure(setup: &Setup) -> Result<Vec<Figure>, String> {
     let mut rng = Rng::new(setup.seed, NAME);
-    let (text, top) = scene(&mut rng);
-    let scene_path = setup.out.join("scenes/light_field.toml");
-    std::fs::write(&scene_path, text).map_err(|e| format!("cannot write the scene: {e}"))?;
+    let (scene, top) = scene(&mut rng);
+    let scene_path = scene.write(setup, "light_field.toml")?;
     let mut sim = Sim::start("baxter_left", &scene_path)?;
     let m = sim.machine("baxter_left")?;
     let (turns, step, frames) = if setup.quick { (4, 0.015, 60.0) } else { (6, 0.01, 100.0) };

@@ -4,7 +4,7 @@
 //! and with two others around them, and picked; every estimate and pick is checked against the
 //! simulator's truth, and a report in Table 5.1's columns is printed.
 
-use super::harness::{Rng, Sim};
+use super::harness::{Look, Rng, Sim, Solid, TableScene};
 use super::{Figure, Outcome, Setup};
 use back_lang::Value;
 use back_robots::sim::SimEvent;
@@ -71,34 +71,18 @@ pub fn run(setup: &Setup) -> Outcome {
     measure(setup).unwrap_or_else(|e| vec![Figure::broken(NAME, &e)].into())
 }
 
-fn scene(rng: &mut Rng, bodies: &[&Body]) -> Result<String, String> {
-    let mut text = format!(
-        "# The localization-and-picking program's scene (written by `back eval`): the objects at their\n\
-         # parking places, away from the workspace at ({}, {}).\nseed = {}\n\
-         table = {{ surface_z = -0.172, extent = [[-1.0, 1.5], [-1.5, 1.5]], texture = \"magic_paper\" }}\n\
-         floor = {{ z = -0.9 }}\n",
-        WORKSPACE[0],
-        WORKSPACE[1],
-        rng.next_u64() % 1000
-    );
+/// The objects at their parking places, away from the workspace, each drawn as itself.
+fn scene(rng: &mut Rng, bodies: &[&Body]) -> Result<TableScene, String> {
+    let mut scene = TableScene::new("The localization-and-picking program's scene: the objects parked", rng);
     for (k, b) in bodies.iter().enumerate() {
         let height = back_vision::scene::object_kind(b.name).ok_or(format!("no renderer object {}", b.name))?.height;
         if (height - b.size[2]).abs() > 1e-9 {
             return Err(format!("{}: the body is {} m tall, its look {height} m", b.name, b.size[2]));
         }
-        let (shape, size) = if b.cylinder {
-            ("cylinder", format!("[{}, {}]", b.size[0], b.size[2]))
-        } else {
-            ("box", format!("[{}, {}, {}]", b.size[0], b.size[1], b.size[2]))
-        };
-        text.push_str(&format!(
-            "\n[[object]]\nname = \"{}\"\nshape = \"{shape}\"\nsize = {size}\nat = [{:.3}, 0.8, 0.0]\nlook = \"{}\"\ngraspable = true\n",
-            b.name,
-            0.1 + 0.14 * k as f64,
-            b.name
-        ));
+        let solid = if b.cylinder { Solid::Cylinder(b.size[0], b.size[2]) } else { Solid::Box(b.size) };
+        scene.object(b.name, solid, [0.1 + 0.14 * k as f64, 0.8], 0.0, Look::Named(b.name));
     }
-    Ok(text)
+    Ok(scene)
 }
 
 /// The trials of every object: `plain` alone and `cluttered` with two others around it.
@@ -180,8 +164,7 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
         (&[], 25, 5, 2.0, (3, 0.015))
     };
     let bodies: Vec<&Body> = BODIES.iter().filter(|b| names.is_empty() || names.contains(&b.name)).collect();
-    let path = setup.out.join("scenes/table_5_1.toml");
-    std::fs::write(&path, scene(&mut rng, &bodies)?).map_err(|e| format!("cannot write the scene: {e}"))?;
+    let path = scene(&mut rng, &bodies)?.write(setup, "table_5_1.toml")?;
     let trials = trials(&mut rng, &bodies, plain, cluttered);
     let mut sim = Sim::start("baxter_left", &path)?;
     let m = sim.machine("baxter_left")?;

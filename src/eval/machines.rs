@@ -2,7 +2,7 @@
 //! arms carrying blocks at once, the PR2 at its table, the Aibo's walk and a drone's square.
 //! Every goal comes from the seed; every figure is read from the simulator's truth.
 
-use super::harness::{numbers, Rng, Sim};
+use super::harness::{numbers, Look, Rng, Sim, Solid, TableScene};
 use super::{Figure, Outcome, Setup};
 use back_robots::capability::AIBO_JOINTS;
 use back_robots::sim::{PartModel, SimEvent};
@@ -56,19 +56,11 @@ fn measure_two_arms(setup: &Setup) -> Result<Vec<Figure>, String> {
     let from = [[jitter(0.55), jitter(0.35)], [jitter(0.55), jitter(-0.35)]];
     let to = [[jitter(0.70), jitter(0.12)], [jitter(0.70), jitter(-0.12)]];
     let blocks = ["leftBlock", "rightBlock"];
-    let mut scene = format!(
-        "# The two-arm program's scene (written by `back eval`).\nseed = {}\n\
-         table = {{ surface_z = -0.172, extent = [[-1.0, 1.5], [-1.5, 1.5]], texture = \"magic_paper\" }}\n\
-         floor = {{ z = -0.9 }}\n",
-        rng.next_u64() % 1000
-    );
+    let mut scene = TableScene::new("The two-arm program's scene", &mut rng);
     for (name, at) in blocks.iter().zip(from) {
-        scene.push_str(&format!(
-            "\n[[object]]\nname = \"{name}\"\nshape = \"box\"\nsize = [0.04, 0.04, 0.05]\nat = [{:.4}, {:.4}, 0.0]\ngraspable = true\n",
-            at[0], at[1]
-        ));
+        scene.object(name, Solid::Box([0.04, 0.04, 0.05]), at, 0.0, Look::Color([180, 180, 180]));
     }
-    let path = write_scene(setup, "two_arms.toml", &scene)?;
+    let path = scene.write(setup, "two_arms.toml")?;
     let mut sim = Sim::start("baxter", &path)?;
     let m = sim.machine("baxter_left")?;
     let mut params = String::new();

@@ -2,7 +2,7 @@
 //! sizes and places under the grid; the height map the program records is compared, point by
 //! point, with the height the sensor's ray truly meets there.
 
-use super::harness::{rows, Rng, Sim};
+use super::harness::{rows, Look, Rng, Sim, Solid, TableScene};
 use super::{Figure, Outcome, Setup};
 use nalgebra::Point3;
 
@@ -23,36 +23,27 @@ pub fn run(setup: &Setup) -> Outcome {
 }
 
 /// The scene: Baxter's table with a box and a cylinder inside the scanned square.
-fn scene(rng: &mut Rng, side: f64) -> String {
+fn scene(rng: &mut Rng, side: f64) -> TableScene {
     let centre = [START[0] + RAY_OFFSET[0] + side / 2.0, START[1] + RAY_OFFSET[1] + side / 2.0];
     // The two sit on opposite sides of the centre, 6 cm apart, so they never overlap.
     let phi = rng.uniform(0.0, std::f64::consts::TAU);
     let r = 0.3 * side;
     let a = [centre[0] + r * phi.cos(), centre[1] + r * phi.sin()];
     let b = [centre[0] - r * phi.cos(), centre[1] - r * phi.sin()];
-    let (sx, sy, sz) = (rng.uniform(0.025, 0.045), rng.uniform(0.025, 0.045), rng.uniform(0.02, 0.07));
+    let size = [rng.uniform(0.025, 0.045), rng.uniform(0.025, 0.045), rng.uniform(0.02, 0.07)];
     let yaw = rng.uniform(0.0, std::f64::consts::FRAC_PI_2);
-    let (d, h) = (rng.uniform(0.02, 0.035), rng.uniform(0.02, 0.07));
-    format!(
-        "# The raster program's scene (written by `back eval`).\nseed = {}\n\
-         table = {{ surface_z = {SURFACE_Z}, extent = [[-1.0, 1.5], [-1.5, 1.5]], texture = \"magic_paper\" }}\n\
-         floor = {{ z = -0.9 }}\n\n\
-         [[object]]\nname = \"box\"\nshape = \"box\"\nsize = [{sx:.4}, {sy:.4}, {sz:.4}]\nat = [{:.4}, {:.4}, {yaw:.4}]\ncolor = [200, 40, 40]\n\n\
-         [[object]]\nname = \"can\"\nshape = \"cylinder\"\nsize = [{d:.4}, {h:.4}]\nat = [{:.4}, {:.4}, 0.0]\ncolor = [40, 80, 200]\n",
-        rng.next_u64() % 1000,
-        a[0],
-        a[1],
-        b[0],
-        b[1],
-    )
+    let can = Solid::Cylinder(rng.uniform(0.02, 0.035), rng.uniform(0.02, 0.07));
+    let mut scene = TableScene::new("The raster program's scene", rng);
+    scene.object("box", Solid::Box(size), a, yaw, Look::Color([200, 40, 40]));
+    scene.object("can", can, b, 0.0, Look::Color([40, 80, 200]));
+    scene
 }
 
 fn measure(setup: &Setup) -> Result<Vec<Figure>, String> {
     let mut rng = Rng::new(setup.seed, NAME);
     let (points, step) = if setup.quick { (6, 0.02) } else { (11, 0.01) };
     let side = (points - 1) as f64 * step;
-    let scene_path = setup.out.join("scenes/raster.toml");
-    std::fs::write(&scene_path, scene(&mut rng, side)).map_err(|e| format!("cannot write the scene: {e}"))?;
+    let scene_path = scene(&mut rng, side).write(setup, "raster.toml")?;
     if !CONFIG.contains(NOISE.0) {
         return Err("the shipped baxter_left config has no `range` line to add noise to".into());
     }
