@@ -57,11 +57,6 @@ impl Sim {
         for vm in &mut session.machines {
             vm.set_output(Box::new(std::io::sink()));
         }
-        if let Some(w) = &session.world {
-            if let Ok(mut w) = w.lock() {
-                w.tracing = true;
-            }
-        }
         let mut sim = Sim { session };
         sim.settle(5.0)?;
         Ok(sim)
@@ -73,31 +68,42 @@ impl Sim {
     }
 
     /// Runs `text` (named `source`) on machine `i` until every machine is idle, at most
-    /// `max_time` s of wall time (sim time races ahead while a vision job runs); the first error
-    /// any machine reported is the `Err`.
+    /// `max_time` s of wall time; the first error any machine reported is the `Err`.
     pub fn run(&mut self, i: usize, source: &str, text: &str, max_time: f64) -> Result<(), String> {
         self.session.submit(i, source, text).map_err(|e| back_lang::Error::from(e).render())?;
         self.settle(max_time)
     }
 
+    /// Lockstep until every machine is idle. While a vision job runs the clock holds still: the
+    /// machine waiting for it polls in sim time, and stepping the world through the wait would
+    /// race the clock ahead and spend a core on steps nobody needs.
     fn settle(&mut self, max_time: f64) -> Result<(), String> {
         let started = std::time::Instant::now();
+        let vision = crate::machine::vision();
         loop {
-            if let Some(e) = self.session.run_stepped(1.0).into_iter().next() {
+            if vision.busy() {
+                std::thread::sleep(std::time::Duration::from_millis(1));
+            } else if let Some(e) = self.session.run_stepped(0.02).into_iter().next() {
                 return Err(match e {
                     Event::Error(name, e) => format!("[{name}] {}", e.render().trim_end()),
                     Event::MailError(name, e) => format!("[{name}] {}", e.render().trim_end()),
                     Event::Interrupted(name) => format!("[{name}] interrupted"),
                     Event::EStop => "the e-stop was pressed".into(),
                 });
-            }
-            if !self.session.busy() {
+            } else if !self.session.busy() {
                 return Ok(());
             }
             if started.elapsed().as_secs_f64() >= max_time {
                 return Err(format!("still running after {max_time} s"));
             }
         }
+    }
+
+    /// Keep every part's true-pose trace (off by default: a long program would grow it without
+    /// bound).
+    pub fn trace(&mut self) -> Result<(), String> {
+        self.world()?.tracing = true;
+        Ok(())
     }
 
     /// What `text` leaves on machine `i`'s data stack, which it starts and ends empty.

@@ -223,6 +223,7 @@ fn measure_drone(setup: &Setup) -> Result<Vec<Figure>, String> {
     let side = rng.uniform(0.3, 0.8);
     let path = write_scene(setup, "floor.toml", &reseeded(FLOOR, &mut rng))?;
     let mut sim = Sim::start("pidrone", &path)?;
+    sim.trace()?;
     let m = sim.machine("pidrone")?;
     sim.run(m, "<eval>", &format!("{side:.4} \"squareSide\" store"), 1.0)?;
     sim.run(m, "examples/drone_square.back", DRONE, 300.0)?;

@@ -312,6 +312,12 @@ impl VisionPack {
         }
     }
 
+    /// Whether a long word's job holds the vision state now (a lockstep host may hold its clock
+    /// still meanwhile instead of stepping the world through the wait).
+    pub fn busy(&self) -> bool {
+        matches!(self.state.try_lock(), Err(std::sync::TryLockError::WouldBlock))
+    }
+
     /// Drains the recording feed into the stream (the host calls this once per tick; while a job
     /// holds the state, the feed waits for the next tick).
     pub fn pump(&self) {
