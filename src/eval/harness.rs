@@ -195,8 +195,13 @@ impl TableScene {
 
     /// Writes the scene to `scenes/NAME` under the output folder; its path.
     pub fn write(&self, setup: &super::Setup, name: &str) -> Result<std::path::PathBuf, String> {
-        let path = setup.out.join("scenes").join(name);
-        std::fs::write(&path, &self.0).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-        Ok(path)
+        write_scene(setup, name, &self.0)
     }
+}
+
+/// Writes a scene file to `scenes/NAME` under the output folder; its path.
+pub fn write_scene(setup: &super::Setup, name: &str, text: &str) -> Result<std::path::PathBuf, String> {
+    let path = setup.out.join("scenes").join(name);
+    std::fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    Ok(path)
 }

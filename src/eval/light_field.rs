@@ -98,8 +98,7 @@ fn measure(setup: &Setup) -> Result<Vec<Figure>, String> {
     let mut figures = vec![
         Figure::at_least(NAME, "wrist frames recorded on the spiral", kept, frames, "", 0),
         Figure::reported(NAME, "frames dropped by the recorder", format!("{dropped}")),
-        Figure::at_most(NAME, "ML depth median error (1 cm edge band excluded)", median * 1e3, 5.0, " mm", 1)
-            .dissertation("—"),
+        Figure::at_most(NAME, "ML depth median error (1 cm edge band excluded)", median * 1e3, 5.0, " mm", 1),
         Figure::at_least(
             NAME,
             &format!("object tops within ±1 cm ({top_n} samples)"),

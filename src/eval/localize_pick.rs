@@ -17,28 +17,40 @@ const WORKSPACE: [f64; 2] = [0.6, 0.3];
 const SPREAD: f64 = 0.04;
 
 /// A Table 5.1 object as the simulator holds it: the footprint the fingers close on (for the
-/// `arch`, its long bar) and its height.
+/// `arch`, its long bar), and its height, which is its look's (filled in from the renderer).
 struct Body {
     name: &'static str,
     cylinder: bool,
-    /// Box x, y, z; a cylinder's diameter in x (and y) and height in z.
+    /// Box x, y, height; a cylinder's diameter in x (and y), height.
     size: [f64; 3],
 }
 
-const BODIES: &[Body] = &[
-    Body { name: "banana", cylinder: false, size: [0.12, 0.03, 0.036] },
-    Body { name: "clampL", cylinder: false, size: [0.09, 0.035, 0.035] },
-    Body { name: "clampS", cylinder: false, size: [0.06, 0.025, 0.019] },
-    Body { name: "arch", cylinder: false, size: [0.06, 0.015, 0.031] },
-    Body { name: "duploY", cylinder: false, size: [0.032, 0.032, 0.043] },
-    Body { name: "duploTall", cylinder: false, size: [0.032, 0.032, 0.12] },
-    Body { name: "mustard", cylinder: false, size: [0.095, 0.055, 0.193] },
-    Body { name: "padlock", cylinder: true, size: [0.05, 0.05, 0.029] },
-    Body { name: "duckie", cylinder: true, size: [0.038, 0.038, 0.042] },
-    Body { name: "strawberry", cylinder: true, size: [0.044, 0.044, 0.044] },
+/// Name, cylinder, footprint (box x, y; a cylinder's diameter twice).
+const FOOTPRINTS: &[(&str, bool, [f64; 2])] = &[
+    ("banana", false, [0.12, 0.03]),
+    ("clampL", false, [0.09, 0.035]),
+    ("clampS", false, [0.06, 0.025]),
+    ("arch", false, [0.06, 0.015]),
+    ("duploY", false, [0.032, 0.032]),
+    ("duploTall", false, [0.032, 0.032]),
+    ("mustard", false, [0.095, 0.055]),
+    ("padlock", true, [0.05, 0.05]),
+    ("duckie", true, [0.038, 0.038]),
+    ("strawberry", true, [0.044, 0.044]),
 ];
 
 impl Body {
+    /// The Table 5.1 objects, each as tall as the renderer draws it.
+    fn all() -> Result<Vec<Body>, String> {
+        FOOTPRINTS
+            .iter()
+            .map(|&(name, cylinder, [x, y])| {
+                let h = back_vision::scene::object_kind(name).ok_or(format!("no renderer object {name}"))?.height;
+                Ok(Body { name, cylinder, size: [x, y, h] })
+            })
+            .collect()
+    }
+
     /// The turn that maps the footprint onto itself: π for a box, π/2 for a square.
     fn symmetry(&self) -> f64 {
         if (self.size[0] - self.size[1]).abs() < 1e-9 {
@@ -72,17 +84,13 @@ pub fn run(setup: &Setup) -> Outcome {
 }
 
 /// The objects at their parking places, away from the workspace, each drawn as itself.
-fn scene(rng: &mut Rng, bodies: &[&Body]) -> Result<TableScene, String> {
+fn scene(rng: &mut Rng, bodies: &[&Body]) -> TableScene {
     let mut scene = TableScene::new("The localization-and-picking program's scene: the objects parked", rng);
     for (k, b) in bodies.iter().enumerate() {
-        let height = back_vision::scene::object_kind(b.name).ok_or(format!("no renderer object {}", b.name))?.height;
-        if (height - b.size[2]).abs() > 1e-9 {
-            return Err(format!("{}: the body is {} m tall, its look {height} m", b.name, b.size[2]));
-        }
         let solid = if b.cylinder { Solid::Cylinder(b.size[0], b.size[2]) } else { Solid::Box(b.size) };
         scene.object(b.name, solid, [0.1 + 0.14 * k as f64, 0.8], 0.0, Look::Named(b.name));
     }
-    Ok(scene)
+    scene
 }
 
 /// The trials of every object: `plain` alone and `cluttered` with two others around it.
@@ -163,8 +171,9 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
     } else {
         (&[], 25, 5, 2.0, (3, 0.015))
     };
-    let bodies: Vec<&Body> = BODIES.iter().filter(|b| names.is_empty() || names.contains(&b.name)).collect();
-    let path = scene(&mut rng, &bodies)?.write(setup, "table_5_1.toml")?;
+    let all = Body::all()?;
+    let bodies: Vec<&Body> = all.iter().filter(|b| names.is_empty() || names.contains(&b.name)).collect();
+    let path = scene(&mut rng, &bodies).write(setup, "table_5_1.toml")?;
     let trials = trials(&mut rng, &bodies, plain, cluttered);
     let mut sim = Sim::start("baxter_left", &path)?;
     let m = sim.machine("baxter_left")?;

@@ -2,7 +2,7 @@
 //! arms carrying blocks at once, the PR2 at its table, the Aibo's walk and a drone's square.
 //! Every goal comes from the seed; every figure is read from the simulator's truth.
 
-use super::harness::{numbers, Look, Rng, Sim, Solid, TableScene};
+use super::harness::{numbers, write_scene, Look, Rng, Sim, Solid, TableScene};
 use super::{Figure, Outcome, Setup};
 use back_robots::capability::AIBO_JOINTS;
 use back_robots::sim::{PartModel, SimEvent};
@@ -15,12 +15,6 @@ const DRONE: &str = include_str!("../../examples/drone_square.back");
 const PR2_ROOM: &str = include_str!("../../robots/scenes/pr2_room.toml");
 const ROOM: &str = include_str!("../../robots/scenes/room.toml");
 const FLOOR: &str = include_str!("../../robots/scenes/floor.toml");
-
-fn write_scene(setup: &Setup, name: &str, text: &str) -> Result<std::path::PathBuf, String> {
-    let path = setup.out.join("scenes").join(name);
-    std::fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-    Ok(path)
-}
 
 /// A shipped scene with its seed replaced by one drawn from `rng`.
 fn reseeded(text: &str, rng: &mut Rng) -> String {

@@ -702,16 +702,7 @@ const PR2_CHECK_LIFTS: [f64; 3] = [0.05, 0.15, 0.305];
 
 /// The chains with which rule 6 checks reachability (several for a PR2 arm, one per lift).
 fn ik_chains(c: &Config, what: &What) -> Vec<(Chain, &'static [f64])> {
-    let tighten = |mut chain: Chain| {
-        if let Some(joints) = &c.joints {
-            for j in &mut chain.joints {
-                if let Some([lo, hi]) = joints.get(&j.name) {
-                    j.limits = (*lo, *hi);
-                }
-            }
-        }
-        chain
-    };
+    let tighten = |chain: Chain| chain.with_limits(c.joints.as_ref());
     match (what.kind, what.side) {
         (Kind::Baxter, Some(side)) => {
             let hand_to_ee = c.end_effector.as_ref().and_then(|e| e.hand_to_ee).unwrap_or(baxter::DEFAULT_HAND_TO_EE);

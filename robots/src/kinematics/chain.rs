@@ -75,6 +75,17 @@ pub struct Chain {
 }
 
 impl Chain {
+    /// The chain with the limits of the joints named in `limits` replaced (a config's `[joints]`
+    /// table tightening the hardware's).
+    pub fn with_limits(mut self, limits: Option<&std::collections::BTreeMap<String, [f64; 2]>>) -> Chain {
+        for joint in &mut self.joints {
+            if let Some([lo, hi]) = limits.and_then(|l| l.get(&joint.name)) {
+                joint.limits = (*lo, *hi);
+            }
+        }
+        self
+    }
+
     pub fn dof(&self) -> usize {
         self.joints.len()
     }

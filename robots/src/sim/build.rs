@@ -116,13 +116,7 @@ fn arm(cfg: &RobotConfig, kind: ArmKind, side: Side, lift: f64) -> ArmSim {
         }
     };
     // `[joints]` tightens the hardware limits.
-    if let Some(j) = &c.joints {
-        for joint in &mut chain.joints {
-            if let Some([lo, hi]) = j.get(&joint.name) {
-                joint.limits = (*lo, *hi);
-            }
-        }
-    }
+    chain = chain.with_limits(c.joints.as_ref());
     let pose = home(c);
     let joints = solve_from_seeds(&chain, &pose, None, &neutral, &IkParams::default())
         .ok()

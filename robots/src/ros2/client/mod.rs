@@ -399,16 +399,7 @@ impl Ros2Link {
             ratio: ee.speed_ratio.unwrap_or(0.5),
         };
         let thresholds: MovementThresholds = crate::sim::thresholds(c);
-        let tighten = |mut chain: Chain| {
-            if let Some(j) = &c.joints {
-                for joint in &mut chain.joints {
-                    if let Some([lo, hi]) = j.get(&joint.name) {
-                        joint.limits = (*lo, *hi);
-                    }
-                }
-            }
-            chain
-        };
+        let tighten = |chain: Chain| chain.with_limits(c.joints.as_ref());
         let (chain, neutral) = if baxter && has(C::Arm) {
             let side = cfg.side.unwrap_or(crate::Side::Left);
             let hand_to_ee = ee.hand_to_ee.unwrap_or(crate::baxter::DEFAULT_HAND_TO_EE);

@@ -589,17 +589,8 @@ impl crate::baxter::Display for Ros2Part {
 
 impl Camera for Ros2Part {
     fn model(&self) -> CameraModel {
-        self.with(|s| s.camera.as_ref().map(|c| c.model.clone()).ok_or_else(|| self.no("camera"))).unwrap_or(
-            CameraModel {
-                width: 0,
-                height: 0,
-                mu: [0.0; 2],
-                kappa: [0.0; 2],
-                center: [0.0; 2],
-                crop: [0.0; 2],
-                r: [[1.0, 0.0], [0.0, 1.0]],
-            },
-        )
+        self.with(|s| s.camera.as_ref().map(|c| c.model.clone()).ok_or_else(|| self.no("camera")))
+            .unwrap_or_else(|_| CameraModel::none())
     }
     fn hand_offset(&self) -> Result<Pose, RobotError> {
         self.with(|s| s.camera.as_ref().map(|c| c.hand_offset).ok_or_else(|| self.no("camera")))
