@@ -96,7 +96,7 @@ fn robot_test_files_run_on_a_fresh_simulated_robot_per_file() {
     let o = back_test(&["--robot", "baxter_left", "robots/tests/back/baxter_left"], &repo());
     let out = text(&o.stdout);
     assert!(!out.contains("FAIL"), "{out}{}", text(&o.stderr));
-    assert_eq!(out.lines().last(), Some("20 passed, 0 failed"), "{out}");
+    assert_eq!(out.lines().last(), Some("23 passed, 0 failed"), "{out}");
     assert_eq!(o.status.code(), Some(0));
     // A failing assertion on a robot machine is reported like any other.
     let d = scratch("robot_fail");
