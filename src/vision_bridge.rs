@@ -6,7 +6,7 @@
 use back_robots::capability::{Camera, FrameRenderer, RenderScene};
 use back_robots::words::RobotSession;
 use back_vision::camera::CameraModel;
-use back_vision::scene::{glossy_kinds, object_kind, object_kinds, Placed, Quality, SceneSpec, Table};
+use back_vision::scene::{named_kinds, object_kind, Placed, Quality, SceneSpec, Table, Water};
 use back_vision::{CameraFeed, FeedBatch, FeedImage, VisionPack};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
@@ -66,7 +66,8 @@ impl CameraFeed for RobotCameraFeed {
 
 /// The vision renderer drawing the simulator's scene: the table plane becomes vision's Z = 0
 /// (magic paper when the scene's table is textured, else its colour), and every object a box or
-/// cylinder standing on it, textured with vision's waves over its colour. Objects are drawn
+/// cylinder standing on it, textured with vision's waves over its colour (or its `look`); the
+/// scene's light and water are vision's panel and water. Objects are drawn
 /// where their base is in x and y; one lifted off the table (held in a gripper) is drawn
 /// standing on it.
 pub struct VisionRenderer {
@@ -102,6 +103,8 @@ impl FrameRenderer for VisionRenderer {
                 })
                 .collect(),
             seed: scene.seed,
+            light: scene.light.unwrap_or([0.0, 0.0]),
+            water: scene.water.map(|w| Water { extent: w.extent, depth: w.depth, ripple: w.ripple }),
         };
         let mut t_mc = *camera_pose;
         t_mc.translation.vector.z -= scene.surface_z;
@@ -116,7 +119,7 @@ impl FrameRenderer for VisionRenderer {
 pub fn check_looks(objects: &[back_robots::sim::SimObject]) -> Result<(), String> {
     for o in objects {
         if let Some(look) = o.look.as_deref().filter(|l| object_kind(l).is_none()) {
-            let known: Vec<String> = object_kinds().into_iter().chain(glossy_kinds()).map(|k| k.name).collect();
+            let known: Vec<String> = named_kinds().into_iter().map(|k| k.name).collect();
             return Err(format!(
                 "object `{}` has look = \"{look}\", which the renderer does not know (it knows {})",
                 o.name,

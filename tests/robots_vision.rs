@@ -49,11 +49,7 @@ fn a_simulated_arm_scans_the_table_into_a_synthetic_photograph() {
 
     // The truth, in the vision frame (table at Z = 0): the block's footprint and the texture.
     let block = SceneSpec::custom_object("block", [0.04, 0.04, 0.05], false, [200.0, 40.0, 40.0], true);
-    let spec = SceneSpec {
-        table: Table::MagicPaper,
-        objects: vec![Placed { kind: block, x: 0.57, y: 0.48, theta: 0.0 }],
-        seed: 1,
-    };
+    let spec = SceneSpec::new(Table::MagicPaper, vec![Placed { kind: block, x: 0.57, y: 0.48, theta: 0.0 }], 1);
     let grid = GridSpec::from_extent(0.002, [0.2, 0.2], [0.57, 0.48, 0.0], 1, u64::MAX).expect("grid");
     let truth = GroundTruth::at_grid(&spec, &grid);
     let photo = image::open(d.join("table.png")).expect("the photograph").to_rgb8();

@@ -81,7 +81,7 @@ const TABLE: &str = "table = { surface_z = 0.0, extent = [[-1.0, 1.0], [-1.0, 1.
 fn bad_files_name_file_line_and_problem() {
     fails(
         "seed = 1\ntabel = { surface_z = 0.0 }\n",
-        "x.toml:2: unknown field `tabel`, expected one of `seed`, `table`, `floor`, `object`, `wall`",
+        "x.toml:2: unknown field `tabel`, expected one of `seed`, `table`, `floor`, `object`, `wall`, `light`, `water`",
     );
     fails(
         "seed = 1\nfloor = { z = 0.0, colour = [1, 2, 3] }\n",
@@ -135,6 +135,46 @@ fn bad_files_name_file_line_and_problem() {
         "x.toml:2: [[wall]] needs finite from and to that differ and a positive height, found from [1.0, 1.0], to [1.0, 1.0], height 0.5",
     );
     fails("floor = { z = 0.0, color = [300, 0, 0] }\n", "x.toml:1: invalid value: integer `300`, expected u8");
+    fails(
+        "floor = { z = 0.0 }\nwater = { extent = [[0.0, 0.1], [0.0, 0.1]], depth = 0.03 }\n",
+        "x.toml:2: [water] stands on the table: the scene needs a [table]",
+    );
+    fails(
+        &format!("{TABLE}water = {{ extent = [[0.1, 0.0], [0.0, 0.1]], depth = 0.03 }}\n"),
+        "x.toml:2: [water] extent must be [[x_lo, x_hi], [y_lo, y_hi]] with lo < hi, found [[0.1, 0.0], [0.0, 0.1]]",
+    );
+    fails(
+        &format!("{TABLE}water = {{ extent = [[0.0, 0.1], [0.0, 0.1]], depth = 0.0 }}\n"),
+        "x.toml:2: [water] depth must be in (0, 0.5] m, found 0",
+    );
+    fails(
+        &format!("{TABLE}water = {{ extent = [[0.0, 0.1], [0.0, 0.1]], depth = 0.03, ripple = 2.0 }}\n"),
+        "x.toml:2: [water] ripple (the largest slope) must be in [0, 1], found 2",
+    );
+    fails(
+        &format!("{TABLE}light = {{ over = [nan, 0.0] }}\n"),
+        "x.toml:2: [light] over = [x, y] must be finite numbers, found [NaN, 0.0]",
+    );
+}
+
+#[test]
+fn a_light_and_water_are_read_into_the_scene_and_what_the_renderer_draws() {
+    let text = format!(
+        "{TABLE}light = {{ over = [0.6, 0.3] }}\nwater = {{ extent = [[0.5, 0.7], [0.2, 0.4]], depth = 0.04 }}\n"
+    );
+    let scene = parse_scene("x.toml", &text).expect("a scene with light and water");
+    assert_eq!(scene.light.as_ref().map(|l| l.over), Some([0.6, 0.3]));
+    let water = scene.water.as_ref().expect("water");
+    assert_eq!(
+        (water.extent, water.depth, water.ripple),
+        ([[0.5, 0.7], [0.2, 0.4]], 0.04, 0.15),
+        "ripple defaults to 0.15"
+    );
+    let world = back_robots::sim::SimWorld::new(scene, back_robots::sim::SimClock::new());
+    let drawn = world.render_scene();
+    assert_eq!(drawn.light, Some([0.6, 0.3]));
+    assert_eq!(drawn.water.map(|w| (w.extent, w.depth, w.ripple)), Some(([[0.5, 0.7], [0.2, 0.4]], 0.04, 0.15)));
+    assert!(shipped("tabletop").light.is_none() && shipped("tabletop").water.is_none());
 }
 
 #[test]

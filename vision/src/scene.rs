@@ -62,6 +62,7 @@ mod tag {
     pub const POSE_NOISE: u64 = 5;
     pub const JITTER: u64 = 6;
     pub const FRAME_PERTURBATION: u64 = 7;
+    pub const WATER: u64 = 8;
 }
 
 fn smoothstep(t: f64) -> f64 {
@@ -210,6 +211,24 @@ pub struct ObjectKind {
     pub textured: bool,
     /// The specular coefficient k_s of §17.4 (0 = matte: no highlight).
     pub specular: f64,
+    /// What light does at the surface beyond §17.4's diffuse shading and highlight.
+    pub optics: Optics,
+}
+
+/// How a surface treats light beyond §17.4 (not in vision.md; the objects of the sink and of the
+/// point-versus-line-scan program, Diss. Fig. 5.6).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Optics {
+    /// §17.4: diffuse albedo, plus the panel's highlight where k_s > 0.
+    #[default]
+    Opaque,
+    /// Polished metal: 15 % diffuse albedo and 85 % the mirror image of the scene (the table and
+    /// objects around it, the panel, and a dim room of radiance 50 elsewhere).
+    Mirror,
+    /// Clear glass of index 1.5 on a convex solid: rays refract in, cross the solid and refract
+    /// out (or reflect inside), keeping 92 % of their light; where it touches the table the
+    /// table is seen through the bottom; its top shows the panel's highlight (k_s).
+    Glass,
 }
 
 fn centred_box(sx: f64, sy: f64) -> Shape {
@@ -225,6 +244,7 @@ pub fn object_kinds() -> Vec<ObjectKind> {
         rgb,
         textured,
         specular: 0.0,
+        optics: Optics::Opaque,
     };
     vec![
         o("banana", centred_box(0.12, 0.03), 0.036, [225.0, 200.0, 40.0], true),
@@ -262,6 +282,7 @@ pub fn glossy_kinds() -> Vec<ObjectKind> {
         rgb,
         textured: true,
         specular: GLOSSY_KS,
+        optics: Optics::Opaque,
     };
     vec![
         o("tile", centred_box(0.08, 0.08), 0.005, [90.0, 140.0, 200.0]),
@@ -270,9 +291,69 @@ pub fn glossy_kinds() -> Vec<ObjectKind> {
     ]
 }
 
-/// An object kind by name: one of the ten of Table 5.1 or a glossy one.
+/// The objects of the sink (not in vision.md): `fork`, a shiny steel fork 18 cm long lying
+/// flat, its handle 1.2 cm wide, its head 2.5 cm wide with four tines; 1.5 cm tall where it
+/// curves up.
+pub fn sink_kinds() -> Vec<ObjectKind> {
+    let mut fork = vec![[-0.09, 0.02, -0.006, 0.006], [0.02, 0.05, -0.0125, 0.0125]];
+    fork.extend([-0.0105, -0.0035, 0.0035, 0.0105].map(|c| [0.05, 0.09, c - 0.002, c + 0.002]));
+    vec![ObjectKind {
+        name: "fork".into(),
+        shape: Shape::Boxes(fork),
+        height: 0.015,
+        rgb: [165.0, 168.0, 178.0],
+        textured: true,
+        specular: GLOSSY_KS,
+        optics: Optics::Opaque,
+    }]
+}
+
+/// The reflective and transparent objects of the point-versus-line-scan program (Diss. Fig. 5.6;
+/// not in vision.md): `steelBowl`, an upturned polished bowl (the dome's solid, a mirror),
+/// `glassPuck`, a clear cylinder 6 cm across and 3 cm tall, and `glassBlock`, a clear block
+/// 4 × 4 × 3 cm.
+pub fn clear_and_mirror_kinds() -> Vec<ObjectKind> {
+    vec![
+        ObjectKind {
+            name: "steelBowl".into(),
+            shape: Shape::Dome { radius: 0.03, sphere_radius: 0.04 },
+            height: 0.035,
+            rgb: [150.0, 150.0, 155.0],
+            textured: false,
+            specular: 0.0,
+            optics: Optics::Mirror,
+        },
+        ObjectKind {
+            name: "glassPuck".into(),
+            shape: Shape::Cylinder { radius: 0.03 },
+            height: 0.03,
+            rgb: [0.0; 3],
+            textured: false,
+            specular: GLOSSY_KS,
+            optics: Optics::Glass,
+        },
+        ObjectKind {
+            name: "glassBlock".into(),
+            shape: centred_box(0.04, 0.04),
+            height: 0.03,
+            rgb: [0.0; 3],
+            textured: false,
+            specular: GLOSSY_KS,
+            optics: Optics::Glass,
+        },
+    ]
+}
+
+/// Every object the renderer draws by name: Table 5.1's ten, the glossy three, the mirror and
+/// the glass, and the sink's fork.
+pub fn named_kinds() -> Vec<ObjectKind> {
+    object_kinds().into_iter().chain(glossy_kinds()).chain(clear_and_mirror_kinds()).chain(sink_kinds()).collect()
+}
+
+/// An object kind by name: one of the ten of Table 5.1, a glossy, mirror or glass one, or the
+/// sink's fork.
 pub fn object_kind(name: &str) -> Option<ObjectKind> {
-    object_kinds().into_iter().chain(glossy_kinds()).find(|k| k.name == name)
+    named_kinds().into_iter().find(|k| k.name == name)
 }
 
 /// An object at (x, y, θ) in the map frame.
@@ -294,6 +375,12 @@ impl Placed {
     fn dir_to_object(&self, d: &Vector3<f64>) -> Vector3<f64> {
         let (s, c) = self.theta.sin_cos();
         Vector3::new(c * d.x + s * d.y, -s * d.x + c * d.y, d.z)
+    }
+
+    /// The map-frame point of an object-frame point.
+    fn object_to_map(&self, p: &Point3<f64>) -> Point3<f64> {
+        let (s, c) = self.theta.sin_cos();
+        Point3::new(self.x + c * p.x - s * p.y, self.y + s * p.x + c * p.y, p.z)
     }
 
     /// The map-frame direction of an object-frame vector.
@@ -400,6 +487,56 @@ impl Placed {
             }
         }
         best
+    }
+
+    /// Where a ray inside the (convex) solid leaves it: ray parameter, the object-frame outward
+    /// normal there, and whether it leaves through the bottom (onto the table). Boxes use their
+    /// first box.
+    fn exit(&self, o: &Point3<f64>, d: &Vector3<f64>) -> Option<(f64, Vector3<f64>, bool)> {
+        let h = self.kind.height;
+        let mut parts: Vec<(Option<[f64; 2]>, u8)> = vec![(z_span(o, d, 0.0, h), b'z')];
+        match &self.kind.shape {
+            Shape::Boxes(boxes) => {
+                let b = boxes.first()?;
+                parts.push((axis_span(o.x, d.x, b[0], b[1]), b'x'));
+                parts.push((axis_span(o.y, d.y, b[2], b[3]), b'y'));
+            }
+            Shape::Cylinder { radius } => parts.push((vertical_cylinder_span(o, d, *radius), b'c')),
+            Shape::Dome { radius, sphere_radius } => {
+                parts.push((vertical_cylinder_span(o, d, *radius), b'c'));
+                let centre = Vector3::new(0.0, 0.0, h - sphere_radius);
+                parts.push((ellipsoid_span(o, d, centre, [*sphere_radius; 3]), b's'));
+            }
+            Shape::HalfEllipsoid { semi } => parts.push((ellipsoid_span(o, d, Vector3::zeros(), *semi), b'e')),
+        }
+        let (mut t, mut which) = (f64::INFINITY, b'z');
+        for (span, part) in parts {
+            let [_, b] = span?;
+            if b < t {
+                t = b;
+                which = part;
+            }
+        }
+        if !t.is_finite() || t < 0.0 {
+            return None;
+        }
+        let p = o + d * t;
+        let n = match which {
+            b'z' => Vector3::new(0.0, 0.0, d.z.signum()),
+            b'x' => Vector3::new(d.x.signum(), 0.0, 0.0),
+            b'y' => Vector3::new(0.0, d.y.signum(), 0.0),
+            b'c' => Vector3::new(p.x, p.y, 0.0).normalize(),
+            b's' => {
+                let Shape::Dome { sphere_radius, .. } = self.kind.shape else { return None };
+                (p.coords - Vector3::new(0.0, 0.0, h - sphere_radius)).normalize()
+            }
+            _ => {
+                let Shape::HalfEllipsoid { semi } = self.kind.shape else { return None };
+                Vector3::new(p.x / (semi[0] * semi[0]), p.y / (semi[1] * semi[1]), p.z / (semi[2] * semi[2]))
+                    .normalize()
+            }
+        };
+        Some((t, n, which == b'z' && d.z < 0.0))
     }
 
     /// Whether the map-frame point (x, y) lies on the object's footprint.
@@ -532,12 +669,45 @@ fn convex_entry(parts: &[Option<[f64; 2]>]) -> Option<(f64, usize)> {
     (t0 <= t1 && t0 > 1e-9).then_some((t0, which))
 }
 
-/// The first surface along a ray: ray parameter, albedo, map-frame unit normal and k_s.
+/// The first surface along a ray: ray parameter, albedo, map-frame unit normal, k_s, and the
+/// object hit (`None`: the table).
 struct Hit {
     t: f64,
     albedo: [f64; 3],
     normal: Vector3<f64>,
     specular: f64,
+    object: Option<usize>,
+}
+
+/// Light kept by a mirror's reflection and through glass; glass's index; the dim room a mirror
+/// shows where it mirrors neither the panel nor the table.
+const MIRROR_KEEPS: f64 = 0.85;
+const GLASS_KEEPS: f64 = 0.92;
+const GLASS_INDEX: f64 = 1.5;
+const ROOM_RADIANCE: f64 = 50.0;
+/// How many mirror and glass interactions one ray follows before it takes the room's radiance.
+const MAX_BOUNCES: u32 = 4;
+
+/// Snell's law at a surface of unit normal `n` facing the incoming ray `d` (unit), from index
+/// ratio `eta` = n₁ / n₂; `None` past the critical angle (total internal reflection).
+fn refract(d: &Vector3<f64>, n: &Vector3<f64>, eta: f64) -> Option<Vector3<f64>> {
+    let cos_i = -d.dot(n);
+    let k = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
+    (k >= 0.0).then(|| d * eta + n * (eta * cos_i - k.sqrt()))
+}
+
+/// The mirror image of the direction `d` about the unit normal `n`.
+fn reflect(d: &Vector3<f64>, n: &Vector3<f64>) -> Vector3<f64> {
+    d - n * (2.0 * d.dot(n))
+}
+
+/// The ray-parameter interval inside the slab lo ≤ o + d·t ≤ hi along one axis.
+fn axis_span(o: f64, d: f64, lo: f64, hi: f64) -> Option<[f64; 2]> {
+    if d == 0.0 {
+        return (lo..=hi).contains(&o).then_some([f64::NEG_INFINITY, f64::INFINITY]);
+    }
+    let (a, b) = ((lo - o) / d, (hi - o) / d);
+    Some([a.min(b), a.max(b)])
 }
 
 /// The light panel of §17.4: the rectangle at Z = 1.2 m (map frame) centred over the origin,
@@ -548,14 +718,14 @@ const PANEL_RADIANCE: f64 = 400.0;
 
 /// Whether the mirror image of the ray direction `d` about the unit normal `n` at `p` reaches
 /// the panel. The panel is never shadowed (the renderer casts no shadows, §17.4).
-fn mirror_hits_panel(p: &Point3<f64>, d: &Vector3<f64>, n: &Vector3<f64>) -> bool {
+fn mirror_hits_panel(p: &Point3<f64>, d: &Vector3<f64>, n: &Vector3<f64>, centre: [f64; 2]) -> bool {
     let r = d - n * (2.0 * d.dot(n));
     if r.z <= 0.0 {
         return false;
     }
     let t = (PANEL_Z - p.z) / r.z;
     let q = p + r * t;
-    q.x.abs() <= PANEL_HALF[0] && q.y.abs() <= PANEL_HALF[1]
+    (q.x - centre[0]).abs() <= PANEL_HALF[0] && (q.y - centre[1]).abs() <= PANEL_HALF[1]
 }
 
 /// Sub-samples per pixel side.
@@ -577,12 +747,74 @@ impl Quality {
     }
 }
 
-/// A table with objects, and the seed every random number derives from.
+/// A table with objects, the light over it, running water if any, and the seed every random
+/// number derives from.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SceneSpec {
     pub table: Table,
     pub objects: Vec<Placed>,
     pub seed: u64,
+    /// The centre (x, y) of §17.4's light panel, which hangs at Z = 1.2 m; §17.4 puts it over
+    /// the origin.
+    pub light: [f64; 2],
+    pub water: Option<Water>,
+}
+
+/// Running water over part of the table (a sink's floor seen through it; not in vision.md): the
+/// plane Z = `depth` over `extent`, rippled by four travelling waves whose steepest combined
+/// slope is `ripple`. A ray through the surface is refracted (index 1.33) and keeps 95 % of its
+/// light, and where its mirror image reaches the panel the surface shows a glint of k_s = 0.6,
+/// as the glossy objects do. The waves move about 8 mm, a third to a whole wavelength, from one
+/// frame to the next (frames are 1/30 s apart), so glints and distortions change every frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Water {
+    pub extent: [[f64; 2]; 2],
+    pub depth: f64,
+    pub ripple: f64,
+}
+
+/// Water's refractive index, the light a ray keeps through the surface, and its glint's k_s.
+const WATER_INDEX: f64 = 1.33;
+const WATER_TRANSMISSION: f64 = 0.95;
+const WATER_KS: f64 = 0.6;
+/// The waves' phase speed (m/s) and the time between frames (s).
+const WAVE_SPEED: f64 = 0.25;
+const FRAME_DT: f64 = 1.0 / 30.0;
+
+impl Water {
+    /// Whether (x, y) lies over the water.
+    fn covers(&self, x: f64, y: f64) -> bool {
+        let [[x0, x1], [y0, y1]] = self.extent;
+        (x0..=x1).contains(&x) && (y0..=y1).contains(&y)
+    }
+
+    /// The surface's upward unit normal at (x, y) in frame `frame`: four waves of wavelengths
+    /// 8 to 30 mm in seeded directions, each a quarter of the steepest slope.
+    fn normal(&self, seed: u64, frame: u64, x: f64, y: f64) -> Vector3<f64> {
+        let t = frame as f64 * FRAME_DT;
+        let (mut gx, mut gy) = (0.0, 0.0);
+        for k in 0..4u64 {
+            let lambda = 0.008 + 0.022 * unit(&[seed, tag::WATER, k, 0]);
+            let dir = TAU * unit(&[seed, tag::WATER, k, 1]);
+            let phase = TAU * unit(&[seed, tag::WATER, k, 2]);
+            let (uy, ux) = dir.sin_cos();
+            let arg = TAU * ((x * ux + y * uy) - WAVE_SPEED * t) / lambda + phase;
+            let slope = 0.25 * self.ripple * arg.cos();
+            gx += slope * ux;
+            gy += slope * uy;
+        }
+        Vector3::new(-gx, -gy, 1.0).normalize()
+    }
+}
+
+/// The direction of a ray going from air into water through a surface of upward unit normal
+/// `n` (Snell's law; never total reflection on the way in).
+fn refract_into_water(d: &Vector3<f64>, n: &Vector3<f64>) -> Vector3<f64> {
+    let d = d.normalize();
+    let eta = 1.0 / WATER_INDEX;
+    let cos_i = -d.dot(n);
+    let k = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
+    d * eta + n * (eta * cos_i - k.max(0.0).sqrt())
 }
 
 /// An 8-bit RGB image, row-major.
@@ -617,11 +849,16 @@ pub fn gripper_mask(cam: &CameraModel) -> Result<Mask> {
 }
 
 impl SceneSpec {
+    /// A scene with §17.4's light over the origin and no water.
+    pub fn new(table: Table, objects: Vec<Placed>, seed: u64) -> SceneSpec {
+        SceneSpec { table, objects, seed, light: [0.0, 0.0], water: None }
+    }
+
     /// A matte box of `size` (x, y, height) standing on the table, or a cylinder of diameter
     /// size x.
     pub fn custom_object(name: &str, size: [f64; 3], cylinder: bool, rgb: [f64; 3], textured: bool) -> ObjectKind {
         let shape = if cylinder { Shape::Cylinder { radius: size[0] / 2.0 } } else { centred_box(size[0], size[1]) };
-        ObjectKind { name: name.into(), shape, height: size[2], rgb, textured, specular: 0.0 }
+        ObjectKind { name: name.into(), shape, height: size[2], rgb, textured, specular: 0.0, optics: Optics::Opaque }
     }
 
     /// A preset: `flat` (the table alone), `calib` (the same, the calibration target), a single
@@ -630,9 +867,9 @@ impl SceneSpec {
     pub fn preset(name: &str, seed: u64) -> Result<SceneSpec> {
         let table = Table::MagicPaper;
         match name {
-            "flat" | "calib" => Ok(SceneSpec { table, objects: vec![], seed }),
-            "objects10" => Ok(SceneSpec { table, objects: scatter(&object_kinds(), seed), seed }),
-            "glossy" => Ok(SceneSpec { table, objects: glossy_placement(), seed }),
+            "flat" | "calib" => Ok(SceneSpec::new(table, vec![], seed)),
+            "objects10" => Ok(SceneSpec::new(table, scatter(&object_kinds(), seed), seed)),
+            "glossy" => Ok(SceneSpec::new(table, glossy_placement(), seed)),
             "clutter5" => {
                 // Five of the ten, chosen by the seed, placed like objects10.
                 let mut kinds = object_kinds();
@@ -650,10 +887,10 @@ impl SceneSpec {
                     key(a).total_cmp(&key(b))
                 });
                 kinds.truncate(5);
-                Ok(SceneSpec { table, objects: scatter(&kinds, seed), seed })
+                Ok(SceneSpec::new(table, scatter(&kinds, seed), seed))
             }
             other => match object_kind(other) {
-                Some(kind) => Ok(SceneSpec { table, objects: vec![Placed { kind, x: 0.0, y: 0.0, theta: 0.0 }], seed }),
+                Some(kind) => Ok(SceneSpec::new(table, vec![Placed { kind, x: 0.0, y: 0.0, theta: 0.0 }], seed)),
                 None => Err(VisionError::InvalidArgument(format!(
                     "unknown scene `{other}` (presets: flat, calib, objects10, clutter5, glossy, or an object name)"
                 ))),
@@ -680,36 +917,124 @@ impl SceneSpec {
         }
         if let Some((t, q, n, obj)) = nearest {
             let normal = obj.dir_from_object(&n);
-            return Some(Hit { t, albedo: obj.albedo(&q, n.z), normal, specular: obj.kind.specular });
+            let object = self.objects.iter().position(|p| std::ptr::eq(p, obj));
+            return Some(Hit { t, albedo: obj.albedo(&q, n.z), normal, specular: obj.kind.specular, object });
         }
         let t = table_t?;
         let p = o + d * t;
-        let albedo = match &self.table {
-            Table::MagicPaper => magic_paper(p.x, p.y),
-            Table::Uniform(c) => *c,
-            Table::Striped { rgb, stripes } => {
-                stripes.iter().find(|(x, w, _)| (p.x - x).abs() <= w / 2.0).map_or(*rgb, |(_, _, c)| *c)
-            }
-        };
-        Some(Hit { t, albedo, normal: Vector3::z(), specular: 0.0 })
+        Some(Hit { t, albedo: self.table_albedo(p.x, p.y), normal: Vector3::z(), specular: 0.0, object: None })
     }
 
-    /// The radiance seen along a ray (light from straight above, no shadows), plus k_s times the
-    /// panel's radiance where a glossy surface mirrors the panel (§17.4).
-    fn radiance(&self, o: &Point3<f64>, d: &Vector3<f64>) -> [f64; 3] {
-        match self.trace(o, d) {
-            Some(hit) => {
-                let lit = hit.albedo.map(|a| a * (0.35 + 0.65 * hit.normal.z.max(0.0)));
-                // Matte surfaces skip the mirror ray altogether, so their radiance is exactly
-                // what it was before glossy objects existed.
-                if hit.specular > 0.0 && mirror_hits_panel(&(o + d * hit.t), d, &hit.normal) {
-                    lit.map(|l| l + hit.specular * PANEL_RADIANCE)
-                } else {
-                    lit
+    /// The table's albedo at (x, y).
+    fn table_albedo(&self, x: f64, y: f64) -> [f64; 3] {
+        match &self.table {
+            Table::MagicPaper => magic_paper(x, y),
+            Table::Uniform(c) => *c,
+            Table::Striped { rgb, stripes } => {
+                stripes.iter().find(|(sx, w, _)| (x - sx).abs() <= w / 2.0).map_or(*rgb, |(_, _, c)| *c)
+            }
+        }
+    }
+
+    /// The radiance seen along a ray in frame `frame`: through the water first where the ray
+    /// meets its surface before anything else.
+    fn radiance(&self, o: &Point3<f64>, d: &Vector3<f64>, frame: u64) -> [f64; 3] {
+        if let Some(w) = self.water.as_ref().filter(|w| d.z < 0.0 && o.z > w.depth) {
+            let t = (w.depth - o.z) / d.z;
+            let p = o + d * t;
+            let above = || self.trace(o, d).is_some_and(|hit| hit.t < t);
+            if w.covers(p.x, p.y) && !above() {
+                let n = w.normal(self.seed, frame, p.x, p.y);
+                let glint = if mirror_hits_panel(&p, d, &n, self.light) { WATER_KS * PANEL_RADIANCE } else { 0.0 };
+                let below = self.shade(&p, &refract_into_water(d, &n));
+                return below.map(|l| WATER_TRANSMISSION * l + glint);
+            }
+        }
+        self.shade(o, d)
+    }
+
+    /// The radiance of the first surface along a ray (light from straight above, no shadows),
+    /// plus k_s times the panel's radiance where a glossy surface mirrors the panel (§17.4); a
+    /// mirror or glass object passes the ray on.
+    fn shade(&self, o: &Point3<f64>, d: &Vector3<f64>) -> [f64; 3] {
+        self.shade_bounced(o, d, 0)
+    }
+
+    fn shade_bounced(&self, o: &Point3<f64>, d: &Vector3<f64>, bounces: u32) -> [f64; 3] {
+        let Some(hit) = self.trace(o, d) else {
+            // Only a ray a mirror or glass sent upwards gets here: the panel, or the room.
+            return if bounces > 0 && d.z > 0.0 { [self.sky(o, d); 3] } else { [0.0; 3] };
+        };
+        let p = o + d * hit.t;
+        let lit = hit.albedo.map(|a| a * (0.35 + 0.65 * hit.normal.z.max(0.0)));
+        // Matte surfaces skip the mirror ray altogether, so their radiance is exactly what it
+        // was before glossy objects existed.
+        let highlight = if hit.specular > 0.0 && mirror_hits_panel(&p, d, &hit.normal, self.light) {
+            hit.specular * PANEL_RADIANCE
+        } else {
+            0.0
+        };
+        let optics = hit.object.map_or(Optics::Opaque, |k| self.objects[k].kind.optics);
+        match optics {
+            Optics::Opaque => lit.map(|l| l + highlight),
+            Optics::Mirror => {
+                let r = reflect(&d.normalize(), &hit.normal);
+                let seen = self.follow(&p, &r, bounces);
+                [0, 1, 2].map(|c| 0.15 * lit[c] + MIRROR_KEEPS * seen[c])
+            }
+            Optics::Glass => {
+                let seen =
+                    hit.object.map_or([ROOM_RADIANCE; 3], |k| self.through_glass(k, &p, d, &hit.normal, bounces));
+                seen.map(|l| GLASS_KEEPS * l + highlight)
+            }
+        }
+    }
+
+    /// What a ray leaving a mirror or glass sees, or the room once it has bounced too often.
+    fn follow(&self, p: &Point3<f64>, d: &Vector3<f64>, bounces: u32) -> [f64; 3] {
+        if bounces + 1 >= MAX_BOUNCES {
+            return [ROOM_RADIANCE; 3];
+        }
+        // Off the surface a little, so the ray does not meet it again at t ≈ 0.
+        self.shade_bounced(&(p + d * 1e-7), d, bounces + 1)
+    }
+
+    /// What an upward ray that meets nothing sees: the panel's radiance, or the dim room.
+    fn sky(&self, o: &Point3<f64>, d: &Vector3<f64>) -> f64 {
+        let t = (PANEL_Z - o.z) / d.z;
+        let q = o + d * t;
+        let on_panel = (q.x - self.light[0]).abs() <= PANEL_HALF[0] && (q.y - self.light[1]).abs() <= PANEL_HALF[1];
+        if on_panel {
+            PANEL_RADIANCE
+        } else {
+            ROOM_RADIANCE
+        }
+    }
+
+    /// The light a ray entering glass object `k` at `p` (map-frame unit normal `n`) brings back:
+    /// refracted in, across the solid (reflected inside past the critical angle), and out, or
+    /// the table through the bottom.
+    fn through_glass(&self, k: usize, p: &Point3<f64>, d: &Vector3<f64>, n: &Vector3<f64>, bounces: u32) -> [f64; 3] {
+        let obj = &self.objects[k];
+        let Some(inside) = refract(&d.normalize(), n, 1.0 / GLASS_INDEX) else { return [ROOM_RADIANCE; 3] };
+        let (mut q, mut dir) = (obj.to_object(p), obj.dir_to_object(&inside));
+        for _ in 0..MAX_BOUNCES {
+            let Some((t, out_normal, bottom)) = obj.exit(&q, &dir) else { break };
+            q += dir * t;
+            let at = obj.object_to_map(&q);
+            if bottom {
+                return self.table_albedo(at.x, at.y);
+            }
+            // Leaving: the normal facing the ray inside is −outward.
+            match refract(&dir, &-out_normal, GLASS_INDEX) {
+                Some(out) => return self.follow(&at, &obj.dir_from_object(&out), bounces),
+                None => {
+                    dir = reflect(&dir, &out_normal);
+                    q += dir * 1e-9;
                 }
             }
-            None => [0.0; 3],
         }
+        [ROOM_RADIANCE; 3]
     }
 
     /// One frame seen by `cam` at camera pose `t_mc` (map frame = base frame here): sub-pixel
@@ -744,7 +1069,7 @@ impl SceneSpec {
                 for b in &bhat {
                     for a in &ahat {
                         let d = rays.direction(a[u], b[v]);
-                        let r = self.radiance(&origin, &d);
+                        let r = self.radiance(&origin, &d, frame);
                         for c in 0..3 {
                             sum[c] += r[c];
                         }
@@ -937,7 +1262,7 @@ impl SceneSpec {
             }
             objects.push(Placed { kind, x: o.x, y: o.y, theta: o.theta });
         }
-        Ok(SceneSpec { table, objects, seed: f.seed.unwrap_or(seed) })
+        Ok(SceneSpec::new(table, objects, f.seed.unwrap_or(seed)))
     }
 }
 
@@ -1194,7 +1519,7 @@ impl GroundTruth {
                         continue;
                     }
                     seen += 1;
-                    if top.as_ref().is_some_and(|hit| mirror_hits_panel(&p, &(d / dist), &hit.normal)) {
+                    if top.as_ref().is_some_and(|hit| mirror_hits_panel(&p, &(d / dist), &hit.normal, scene.light)) {
                         mirrored += 1;
                     }
                 }

@@ -8,11 +8,7 @@ use back_vision::render::RenderSettings;
 use back_vision::scene::{Quality, ScanSpec, SceneSpec, Table};
 
 fn striped_scan() -> back_vision::Stream {
-    let scene = SceneSpec {
-        table: Table::Striped { rgb: [150.0; 3], stripes: vec![(0.0, 0.001, [20.0; 3])] },
-        objects: vec![],
-        seed: 4,
-    };
+    let scene = SceneSpec::new(Table::Striped { rgb: [150.0; 3], stripes: vec![(0.0, 0.001, [20.0; 3])] }, vec![], 4);
     scene
         .scan(&CameraModel::ci_wrist(), &ScanSpec::parse("line 48").unwrap(), Quality::Fast, &GridSpec::default_at(0.0))
         .unwrap()

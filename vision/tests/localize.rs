@@ -22,7 +22,7 @@ fn photograph(scene: &SceneSpec) -> StatsMap {
 
 fn with(name: &str, x: f64, y: f64, theta: f64, seed: u64) -> SceneSpec {
     let kind = object_kind(name).unwrap();
-    SceneSpec { table: Table::MagicPaper, objects: vec![Placed { kind, x, y, theta }], seed }
+    SceneSpec::new(Table::MagicPaper, vec![Placed { kind, x, y, theta }], seed)
 }
 
 fn background() -> &'static StatsMap {

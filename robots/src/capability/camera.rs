@@ -111,6 +111,18 @@ pub struct RenderScene {
     pub textured: bool,
     pub objects: Vec<RenderObject>,
     pub seed: u64,
+    /// Where the overhead light hangs (x, y), when the scene says; else over the origin.
+    pub light: Option<[f64; 2]>,
+    pub water: Option<WaterSurface>,
+}
+
+/// Running water over part of the surface (a sink): a rippled sheet `depth` above the surface
+/// over `extent` (x and y), its waves as steep as `ripple` (the largest slope).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WaterSurface {
+    pub extent: [[f64; 2]; 2],
+    pub depth: f64,
+    pub ripple: f64,
 }
 
 /// Draws one frame of `scene` seen from `camera_pose` (world frame) with `model`: 8-bit BGR.

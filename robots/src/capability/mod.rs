@@ -22,7 +22,7 @@ mod torso;
 mod types;
 
 pub use arm::Arm;
-pub use camera::{Camera, CameraModel, Frame, FrameRenderer, RenderObject, RenderScene};
+pub use camera::{Camera, CameraModel, Frame, FrameRenderer, RenderObject, RenderScene, WaterSurface};
 pub use end_effector::EndEffector;
 pub use error::RobotError;
 pub use fence::Fence;

@@ -87,6 +87,34 @@ pub struct Wall {
     pub height: f64,
 }
 
+/// The overhead light (vision.md §17.4's panel, 1.2 m above the table): where it hangs, when the
+/// scene moves it from over the origin.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Light {
+    /// x, y of the panel's centre.
+    pub over: [f64; 2],
+}
+
+/// Running water over part of the table (a sink's floor): a rippled sheet `depth` above the
+/// table top over `extent`, its waves moving every frame. Only cameras see it (the vision
+/// renderer refracts through it and draws the light's glints on it); the range sensor and the
+/// grippers pass through.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Water {
+    /// `[[x_lo, x_hi], [y_lo, y_hi]]`.
+    pub extent: [[f64; 2]; 2],
+    pub depth: f64,
+    /// The waves' largest slope (0: still water).
+    #[serde(default = "default_ripple")]
+    pub ripple: f64,
+}
+
+fn default_ripple() -> f64 {
+    0.15
+}
+
 /// A checked scene.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scene {
@@ -96,6 +124,8 @@ pub struct Scene {
     pub floor: Option<Floor>,
     pub objects: Vec<SceneObject>,
     pub walls: Vec<Wall>,
+    pub light: Option<Light>,
+    pub water: Option<Water>,
 }
 
 impl Scene {
@@ -143,6 +173,8 @@ struct SceneFile {
     object: Vec<Spanned<SceneObject>>,
     #[serde(default)]
     wall: Vec<Spanned<Wall>>,
+    light: Option<Spanned<Light>>,
+    water: Option<Spanned<Water>>,
 }
 
 fn default_seed() -> u64 {
@@ -201,7 +233,45 @@ pub fn parse_scene(file: &str, text: &str) -> Result<Scene, SceneError> {
         }
         None => None,
     };
-    let mut scene = Scene { seed: raw.seed, table, floor, objects: vec![], walls: vec![] };
+    let light = match raw.light {
+        Some(l) => {
+            let span = l.span();
+            let l = l.into_inner();
+            if !l.over.iter().all(|v| v.is_finite()) {
+                return Err(err(span, format!("[light] over = [x, y] must be finite numbers, found {:?}", l.over)));
+            }
+            Some(l)
+        }
+        None => None,
+    };
+    let water = match raw.water {
+        Some(w) => {
+            let span = w.span();
+            let w = w.into_inner();
+            let [[x0, x1], [y0, y1]] = w.extent;
+            if table.is_none() {
+                return Err(err(span, "[water] stands on the table: the scene needs a [table]".into()));
+            }
+            if ![x0, x1, y0, y1].iter().all(|v| v.is_finite()) || x0 >= x1 || y0 >= y1 {
+                return Err(err(
+                    span,
+                    format!("[water] extent must be [[x_lo, x_hi], [y_lo, y_hi]] with lo < hi, found {:?}", w.extent),
+                ));
+            }
+            if !(w.depth > 0.0 && w.depth <= 0.5) {
+                return Err(err(span, format!("[water] depth must be in (0, 0.5] m, found {}", w.depth)));
+            }
+            if !(0.0..=1.0).contains(&w.ripple) {
+                return Err(err(
+                    span,
+                    format!("[water] ripple (the largest slope) must be in [0, 1], found {}", w.ripple),
+                ));
+            }
+            Some(w)
+        }
+        None => None,
+    };
+    let mut scene = Scene { seed: raw.seed, table, floor, objects: vec![], walls: vec![], light, water };
     for o in raw.object {
         let span = o.span();
         let o = o.into_inner();

@@ -6,7 +6,7 @@ use super::clock::{SimClock, DT, DT_NS};
 use super::objects::{cast_ray, place_objects, rest_height, SimObject};
 use super::parts::{ArmSim, BaseSim, EeSim, HeadSim, TorsoSim};
 use super::scene::Scene;
-use crate::capability::{Frame, FrameRenderer, Pose, RenderObject, RenderScene};
+use crate::capability::{Frame, FrameRenderer, Pose, RenderObject, RenderScene, WaterSurface};
 use nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use std::sync::Arc;
 
@@ -454,6 +454,12 @@ impl SimWorld {
                 })
                 .collect(),
             seed: self.scene.seed,
+            light: self.scene.light.as_ref().map(|l| l.over),
+            water: self.scene.water.as_ref().map(|w| WaterSurface {
+                extent: w.extent,
+                depth: w.depth,
+                ripple: w.ripple,
+            }),
         }
     }
 

@@ -101,11 +101,7 @@ impl Setup {
 
     /// A preset scene with the corpus seed for `base`.
     pub fn preset(&self, name: &str, base: u64) -> SceneSpec {
-        SceneSpec::preset(name, self.seed(base)).unwrap_or(SceneSpec {
-            table: Table::MagicPaper,
-            objects: vec![],
-            seed: 0,
-        })
+        SceneSpec::preset(name, self.seed(base)).unwrap_or(SceneSpec::new(Table::MagicPaper, vec![], 0))
     }
 
     /// The magic-paper table with objects at poses, seeded.
@@ -114,7 +110,7 @@ impl Setup {
             .iter()
             .filter_map(|&(name, x, y, theta)| crate::scene::object_kind(name).map(|kind| Placed { kind, x, y, theta }))
             .collect();
-        SceneSpec { table: Table::MagicPaper, objects, seed: self.seed(base) }
+        SceneSpec::new(Table::MagicPaper, objects, self.seed(base))
     }
 }
 
