@@ -53,7 +53,18 @@ fn every_program_runs_and_meets_its_targets_at_two_seeds() {
             assert!(r[5] == "PASS" || r[5] == "REPORTED", "seed {seed}: {r:?}");
         }
         let programs: Vec<&str> = rows.iter().map(|r| r[0].as_str()).collect();
-        for p in ["raster", "light-field", "infinite-scan", "table-5.1", "two-arms", "pr2", "aibo", "drone"] {
+        for p in [
+            "raster",
+            "light-field",
+            "infinite-scan",
+            "table-5.1",
+            "point-vs-line",
+            "fork",
+            "two-arms",
+            "pr2",
+            "aibo",
+            "drone",
+        ] {
             assert!(programs.contains(&p), "{p} missing:\n{out}");
         }
         // The figures are measurements, not constants: the raster's noisy IR leaves a small error,
@@ -69,6 +80,17 @@ fn every_program_runs_and_meets_its_targets_at_two_seeds() {
         for object in ["clampS ", "strawberry ", "duploY "] {
             assert!(out.lines().any(|l| l.starts_with(object) && l.contains(" cm |")), "{object}:\n{out}");
         }
+        // Fig. 5.6: the line scan localizes the transparent objects better than the point scan
+        // and picks at least as often; its report has a row per object with both scans.
+        let lower = &row(&rows, "point-vs-line", "mean localization error on the transparent")[2];
+        let (line, point) = lower.split_once(" < ").expect("line < point");
+        assert!(number(line) < number(point), "{lower}");
+        assert!(out.contains("Fig. 5.6 (simulated)"), "{out}");
+        assert!(out.lines().any(|l| l.starts_with("glassPuck ") && l.contains("| transparent |")), "{out}");
+        // The fork under running water is found to within the target and picked.
+        let fork = number(&row(&rows, "fork", "fork localization error")[2]);
+        assert!(fork > 0.0 && fork <= 5.0, "{fork}");
+        assert_eq!(row(&rows, "fork", "fork picks")[2], "100.0 %");
         // The Infinite Scan saved one model per block (two blocks in the quick run).
         for model in ["object1", "object2"] {
             assert!(dir.join("objects").join(model).join("model.lfmodel").is_file(), "{model}");
@@ -86,6 +108,8 @@ fn every_program_runs_and_meets_its_targets_at_two_seeds() {
             "pr2_room.toml",
             "room.toml",
             "floor.toml",
+            "point_vs_line.toml",
+            "sink.toml",
         ] {
             assert!(dir.join("scenes").join(scene).is_file(), "{scene}");
         }

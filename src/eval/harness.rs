@@ -163,17 +163,36 @@ pub enum Look<'a> {
 }
 
 /// A scene file on Baxter's table (robots.md §3.4), object by object, seeded from the program's
-/// generator.
-pub struct TableScene(String);
+/// generator: its top-level keys, then its objects (TOML wants them in that order).
+pub struct TableScene {
+    head: String,
+    objects: String,
+}
 
 impl TableScene {
     pub fn new(about: &str, rng: &mut Rng) -> TableScene {
-        TableScene(format!(
+        let head = format!(
             "# {about} (written by `back eval`).\nseed = {}\n\
              table = {{ surface_z = -0.172, extent = [[-1.0, 1.5], [-1.5, 1.5]], texture = \"magic_paper\" }}\n\
              floor = {{ z = -0.9 }}\n",
             rng.next_u64() % 1000
-        ))
+        );
+        TableScene { head, objects: String::new() }
+    }
+
+    /// The overhead light hung over (x, y).
+    pub fn light(&mut self, over: [f64; 2]) -> &mut TableScene {
+        self.head.push_str(&format!("light = {{ over = [{:.4}, {:.4}] }}\n", over[0], over[1]));
+        self
+    }
+
+    /// Running water `depth` deep over `extent`, its waves `ripple` steep.
+    pub fn water(&mut self, extent: [[f64; 2]; 2], depth: f64, ripple: f64) -> &mut TableScene {
+        let [[x0, x1], [y0, y1]] = extent;
+        self.head.push_str(&format!(
+            "water = {{ extent = [[{x0:.4}, {x1:.4}], [{y0:.4}, {y1:.4}]], depth = {depth:.4}, ripple = {ripple:.4} }}\n"
+        ));
+        self
     }
 
     /// One object at (x, y) with `yaw`; graspable.
@@ -186,7 +205,7 @@ impl TableScene {
             Look::Color([r, g, b]) => format!("color = [{r}, {g}, {b}]"),
             Look::Named(n) => format!("look = \"{n}\""),
         };
-        self.0.push_str(&format!(
+        self.objects.push_str(&format!(
             "\n[[object]]\nname = \"{name}\"\nshape = \"{shape}\"\nsize = {size}\nat = [{:.5}, {:.5}, {yaw:.4}]\n{look}\ngraspable = true\n",
             at[0], at[1]
         ));
@@ -195,7 +214,7 @@ impl TableScene {
 
     /// Writes the scene to `scenes/NAME` under the output folder; its path.
     pub fn write(&self, setup: &super::Setup, name: &str) -> Result<std::path::PathBuf, String> {
-        write_scene(setup, name, &self.0)
+        write_scene(setup, name, &format!("{}{}", self.head, self.objects))
     }
 }
 

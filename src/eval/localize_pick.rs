@@ -12,20 +12,21 @@ use std::f64::consts::PI;
 
 const NAME: &str = "table-5.1";
 const PROGRAM: &str = include_str!("../../examples/localize_and_pick.back");
-const WORKSPACE: [f64; 2] = [0.6, 0.3];
 /// Trial poses lie within this of the workspace's middle.
 const SPREAD: f64 = 0.04;
 
-/// A Table 5.1 object as the simulator holds it: the footprint the fingers close on (for the
-/// `arch`, its long bar), and its height, which is its look's (filled in from the renderer).
-struct Body {
-    name: &'static str,
-    cylinder: bool,
+/// An object the picking programs use, as the simulator holds it: the footprint the fingers
+/// close on (for the `arch`, its long bar), and its height, which is its look's (filled in from
+/// the renderer).
+pub struct Body {
+    pub name: &'static str,
+    pub cylinder: bool,
     /// Box x, y, height; a cylinder's diameter in x (and y), height.
-    size: [f64; 3],
+    pub size: [f64; 3],
 }
 
-/// Name, cylinder, footprint (box x, y; a cylinder's diameter twice).
+/// Name, cylinder, footprint (box x, y; a cylinder's diameter twice): Table 5.1's ten first, in
+/// its order, then the objects of the point-versus-line-scan and sink programs.
 const FOOTPRINTS: &[(&str, bool, [f64; 2])] = &[
     ("banana", false, [0.12, 0.03]),
     ("clampL", false, [0.09, 0.035]),
@@ -37,22 +38,33 @@ const FOOTPRINTS: &[(&str, bool, [f64; 2])] = &[
     ("padlock", true, [0.05, 0.05]),
     ("duckie", true, [0.038, 0.038]),
     ("strawberry", true, [0.044, 0.044]),
+    ("dome", true, [0.06, 0.06]),
+    ("spoon", false, [0.10, 0.03]),
+    ("steelBowl", true, [0.06, 0.06]),
+    ("glassPuck", true, [0.06, 0.06]),
+    ("glassBlock", false, [0.04, 0.04]),
+    ("fork", false, [0.18, 0.025]),
 ];
 
+/// How many of `FOOTPRINTS` are Table 5.1's.
+const TABLE_5_1_OBJECTS: usize = 10;
+
 impl Body {
-    /// The Table 5.1 objects, each as tall as the renderer draws it.
-    fn all() -> Result<Vec<Body>, String> {
-        FOOTPRINTS
-            .iter()
-            .map(|&(name, cylinder, [x, y])| {
-                let h = back_vision::scene::object_kind(name).ok_or(format!("no renderer object {name}"))?.height;
-                Ok(Body { name, cylinder, size: [x, y, h] })
-            })
-            .collect()
+    /// The object of that name, as tall as the renderer draws it.
+    pub fn named(name: &str) -> Result<Body, String> {
+        let &(name, cylinder, [x, y]) =
+            FOOTPRINTS.iter().find(|f| f.0 == name).ok_or(format!("no picking body for `{name}`"))?;
+        let h = back_vision::scene::object_kind(name).ok_or(format!("no renderer object {name}"))?.height;
+        Ok(Body { name, cylinder, size: [x, y, h] })
+    }
+
+    /// The Table 5.1 objects.
+    fn table_5_1() -> Result<Vec<Body>, String> {
+        FOOTPRINTS[..TABLE_5_1_OBJECTS].iter().map(|f| Body::named(f.0)).collect()
     }
 
     /// The turn that maps the footprint onto itself: π for a box, π/2 for a square.
-    fn symmetry(&self) -> f64 {
+    pub fn symmetry(&self) -> f64 {
         if (self.size[0] - self.size[1]).abs() < 1e-9 {
             PI / 2.0
         } else {
@@ -68,15 +80,52 @@ impl Body {
             self.size[0].hypot(self.size[1]) / 2.0
         }
     }
+
+    /// Whether (x, y) lies on the footprint of this object at `pose`.
+    fn covers(&self, pose: &Pose, x: f64, y: f64) -> bool {
+        let (s, c) = pose.3.sin_cos();
+        let (dx, dy) = (x - pose.1, y - pose.2);
+        let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
+        if self.cylinder {
+            lx.hypot(ly) <= self.size[0] / 2.0
+        } else {
+            lx.abs() <= self.size[0] / 2.0 && ly.abs() <= self.size[1] / 2.0
+        }
+    }
+
+    /// Whether the open fingers come down clear of the object at `truth` when the program
+    /// grasps at (x, y) with the hand turned by θ: the fingers close along the found pose's y
+    /// axis, each finger a pad `FINGER` wide (across the closing axis) and thick (along it) whose
+    /// inner face is half the gripper's opening from the grasp point. The simulator's grasp rule
+    /// (robots.md §7.4) does not look at the fingers on the way down, so it forgives errors up to
+    /// the object's radius; a finger that lands on a glass puck does not pick it.
+    pub fn fingers_clear(&self, truth: &Pose, x: f64, y: f64, theta: f64) -> bool {
+        let (along, across) = ([-theta.sin(), theta.cos()], [theta.cos(), theta.sin()]);
+        let steps = 8;
+        [-1.0, 1.0].iter().all(|side| {
+            (0..=steps).all(|i| {
+                (0..=steps).all(|j| {
+                    let a = side * (GRIPPER_OPENING / 2.0 + FINGER[1] * f64::from(i) / f64::from(steps));
+                    let c = FINGER[0] * (f64::from(j) / f64::from(steps) - 0.5);
+                    !self.covers(truth, x + a * along[0] + c * across[0], y + a * along[1] + c * across[1])
+                })
+            })
+        })
+    }
 }
+
+/// Baxter's gripper fully open (robots/configs: `max_opening_m`), and a finger pad's width
+/// across the closing axis and thickness along it.
+const GRIPPER_OPENING: f64 = 0.07;
+const FINGER: [f64; 2] = [0.02, 0.01];
 
 /// A placement: object, x, y, yaw.
 #[derive(Clone)]
-struct Pose(&'static str, f64, f64, f64);
+pub struct Pose(pub &'static str, pub f64, pub f64, pub f64);
 
-struct Trial {
-    target: Pose,
-    clutter: Vec<Pose>,
+pub struct Trial {
+    pub target: Pose,
+    pub clutter: Vec<Pose>,
 }
 
 pub fn run(setup: &Setup) -> Outcome {
@@ -84,7 +133,7 @@ pub fn run(setup: &Setup) -> Outcome {
 }
 
 /// The objects at their parking places, away from the workspace, each drawn as itself.
-fn scene(rng: &mut Rng, bodies: &[&Body]) -> TableScene {
+pub fn scene(rng: &mut Rng, bodies: &[&Body]) -> TableScene {
     let mut scene = TableScene::new("The localization-and-picking program's scene: the objects parked", rng);
     for (k, b) in bodies.iter().enumerate() {
         let solid = if b.cylinder { Solid::Cylinder(b.size[0], b.size[2]) } else { Solid::Box(b.size) };
@@ -94,7 +143,7 @@ fn scene(rng: &mut Rng, bodies: &[&Body]) -> TableScene {
 }
 
 /// The trials of every object: `plain` alone and `cluttered` with two others around it.
-fn trials(rng: &mut Rng, bodies: &[&Body], plain: usize, cluttered: usize) -> Vec<Trial> {
+pub fn trials(rng: &mut Rng, bodies: &[&Body], plain: usize, cluttered: usize) -> Vec<Trial> {
     let mut out = vec![];
     for (k, b) in bodies.iter().enumerate() {
         for t in 0..plain + cluttered {
@@ -129,12 +178,24 @@ fn pose_text(p: &Pose) -> String {
 }
 
 /// One row of the program's `trialResults`: ( name x y θ objectsInView classifiedAs picked ).
-struct Result5 {
-    x: f64,
-    y: f64,
-    theta: f64,
-    classified: String,
-    picked: bool,
+pub struct Result5 {
+    pub x: f64,
+    pub y: f64,
+    pub theta: f64,
+    pub classified: String,
+    pub picked: bool,
+}
+
+impl Result5 {
+    /// The distance (mm) from the found position to the truth.
+    pub fn error_mm(&self, truth: &Pose) -> f64 {
+        1e3 * (self.x - truth.1).hypot(self.y - truth.2)
+    }
+
+    /// Whether the classification named the object (any of its configurations).
+    pub fn named(&self, name: &str) -> bool {
+        self.classified.split('#').next() == Some(name)
+    }
 }
 
 fn parse_results(v: &Value) -> Option<Vec<Result5>> {
@@ -155,26 +216,36 @@ fn parse_results(v: &Value) -> Option<Vec<Result5>> {
 }
 
 /// The mean and the half-width of its 95 % interval (1.96 standard errors).
-fn mean_ci(v: &[f64]) -> (f64, f64) {
+pub fn mean_ci(v: &[f64]) -> (f64, f64) {
     let n = v.len() as f64;
     let mean = v.iter().sum::<f64>() / n.max(1.0);
     let var = if v.len() > 1 { v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0) } else { 0.0 };
     (mean, 1.96 * (var / n.max(1.0)).sqrt())
 }
 
-fn measure(setup: &Setup) -> Result<Outcome, String> {
-    let mut rng = Rng::new(setup.seed, NAME);
-    // The quick run: three objects, one trial alone and one among the other two, and shorter
-    // scans (two turns of 2 cm steps instead of three of 1.5 cm).
-    let (names, plain, cluttered, error_target, scan): (&[&str], usize, usize, f64, (u32, f64)) = if setup.quick {
-        (&["clampS", "strawberry", "duploY"], 1, 1, 3.0, (2, 0.02))
-    } else {
-        (&[], 25, 5, 2.0, (3, 0.015))
-    };
-    let all = Body::all()?;
-    let bodies: Vec<&Body> = all.iter().filter(|b| names.is_empty() || names.contains(&b.name)).collect();
-    let path = scene(&mut rng, &bodies).write(setup, "table_5_1.toml")?;
-    let trials = trials(&mut rng, &bodies, plain, cluttered);
+/// How a run of the program scans: the spiral's turns and step, a point scan of so many frames,
+/// or a 28 cm line scan at this fraction of the arm's top speed (0.12: about 140 frames).
+pub enum Scan {
+    Spiral(u32, f64),
+    Point(u32),
+    Line(f64),
+}
+
+/// The side of a trial's photograph the program uses unless told (`mapExtent`).
+pub const MAP_EXTENT: f64 = 0.16;
+
+/// Runs `examples/localize_and_pick.back` on `scene` (written as `file`) with these objects and
+/// trials and the scan: each trial's result and the picks the simulator saw.
+pub fn run_trials(
+    setup: &Setup,
+    file: &str,
+    scene: &TableScene,
+    bodies: &[&Body],
+    trials: &[Trial],
+    scan: &Scan,
+    map_extent: f64,
+) -> Result<(Vec<Result5>, usize), String> {
+    let path = scene.write(setup, file)?;
     let mut sim = Sim::start("baxter_left", &path)?;
     let m = sim.machine("baxter_left")?;
     let objects: String = bodies.iter().map(|b| format!("\"{}\" ", b.name)).collect();
@@ -185,10 +256,14 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
             format!("( {} ( {clutter}) ) ", pose_text(&t.target))
         })
         .collect();
+    let scan = match scan {
+        Scan::Spiral(turns, step) => format!("{turns} \"scanTurns\" store {step} \"scanStep\" store"),
+        Scan::Point(frames) => format!("\"point\" \"scanKind\" store {frames} \"pointFrames\" store"),
+        Scan::Line(speed) => format!("\"line\" \"scanKind\" store {speed} \"lineSpeed\" store"),
+    };
     let params = format!(
-        "( {objects}) \"objectNames\" store ( {list}) \"trials\" store {} \"workspaceX\" store {} \"workspaceY\" store \
-         {} \"scanTurns\" store {} \"scanStep\" store",
-        WORKSPACE[0], WORKSPACE[1], scan.0, scan.1
+        "( {objects}) \"objectNames\" store ( {list}) \"trials\" store {} \"workspaceX\" store {} \"workspaceY\" store {scan} {map_extent} \"mapExtent\" store",
+        WORKSPACE[0], WORKSPACE[1]
     );
     sim.run(m, "<eval>", &params, 5.0)?;
     sim.run(m, "examples/localize_and_pick.back", PROGRAM, 7200.0)?;
@@ -197,6 +272,26 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
         return Err(format!("{} results for {} trials", results.len(), trials.len()));
     }
     let picked_events = sim.world()?.events.iter().filter(|e| matches!(e, SimEvent::Picked { .. })).count();
+    Ok((results, picked_events))
+}
+
+/// Where the trials happen.
+pub const WORKSPACE: [f64; 2] = [0.6, 0.3];
+
+fn measure(setup: &Setup) -> Result<Outcome, String> {
+    let mut rng = Rng::new(setup.seed, NAME);
+    // The quick run: three objects, one trial alone and one among the other two, and shorter
+    // scans (two turns of 2 cm steps instead of three of 1.5 cm).
+    let (names, plain, cluttered, error_target, scan): (&[&str], usize, usize, f64, Scan) = if setup.quick {
+        (&["clampS", "strawberry", "duploY"], 1, 1, 3.0, Scan::Spiral(2, 0.02))
+    } else {
+        (&[], 25, 5, 2.0, Scan::Spiral(3, 0.015))
+    };
+    let all = Body::table_5_1()?;
+    let bodies: Vec<&Body> = all.iter().filter(|b| names.is_empty() || names.contains(&b.name)).collect();
+    let scene = scene(&mut rng, &bodies);
+    let trials = trials(&mut rng, &bodies, plain, cluttered);
+    let (results, picked_events) = run_trials(setup, "table_5_1.toml", &scene, &bodies, &trials, &scan, MAP_EXTENT)?;
 
     let mut report = String::from(
         "Table 5.1 (simulated): localization by synthetic photography and servoing, and picking\n\
@@ -208,7 +303,7 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
     let mut worst_yaw: f64 = 0.0;
     for b in &bodies {
         let mine: Vec<(&Trial, &Result5)> = trials.iter().zip(&results).filter(|(t, _)| t.target.0 == b.name).collect();
-        let errors: Vec<f64> = mine.iter().map(|(t, r)| 1e3 * (r.x - t.target.1).hypot(r.y - t.target.2)).collect();
+        let errors: Vec<f64> = mine.iter().map(|(t, r)| r.error_mm(&t.target)).collect();
         let yaw: Vec<f64> = mine
             .iter()
             .map(|(t, r)| {
@@ -221,8 +316,7 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
             .collect();
         let (mean, ci) = mean_ci(&errors);
         // Detection is classification of the object alone (the best model of all names it).
-        let detected =
-            mine.iter().filter(|(t, r)| t.clutter.is_empty() && r.classified.split('#').next() == Some(b.name)).count();
+        let detected = mine.iter().filter(|(t, r)| t.clutter.is_empty() && r.named(b.name)).count();
         let picked = mine.iter().filter(|(t, r)| t.clutter.is_empty() && r.picked).count();
         let picked_clutter = mine.iter().filter(|(t, r)| !t.clutter.is_empty() && r.picked).count();
         let yaw_shown = if b.cylinder {
@@ -295,4 +389,29 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
         reported_picks == picked_events,
     ));
     Ok(Outcome { figures, report: Some(report) })
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_fingers_clear_a_centred_puck_and_land_on_one_found_a_centimetre_off_along_the_closing_axis() {
+        let puck = Body::named("glassPuck").unwrap();
+        let truth = Pose("glassPuck", 0.6, 0.3, 0.0);
+        assert!(puck.fingers_clear(&truth, 0.6, 0.3, 0.0));
+        // θ = 0: the fingers close along y.
+        assert!(!puck.fingers_clear(&truth, 0.6, 0.31, 0.0));
+        assert!(puck.fingers_clear(&truth, 0.61, 0.3, 0.0), "a centimetre across the closing axis is forgiven");
+        // Turned a quarter, the fingers close along x.
+        assert!(!puck.fingers_clear(&truth, 0.61, 0.3, PI / 2.0));
+        // A spoon 3 cm across leaves 2 cm either side.
+        let spoon = Body::named("spoon").unwrap();
+        let at = Pose("spoon", 0.6, 0.3, 0.4);
+        assert!(spoon.fingers_clear(&at, 0.6 - 0.015 * 0.4f64.sin(), 0.3 + 0.015 * 0.4f64.cos(), 0.4));
+        assert!(!spoon.fingers_clear(&at, 0.6 - 0.025 * 0.4f64.sin(), 0.3 + 0.025 * 0.4f64.cos(), 0.4));
+        // Found turned a quarter, the fingers come down on its 10 cm length.
+        assert!(!spoon.fingers_clear(&at, 0.6, 0.3, 0.4 + PI / 2.0));
+    }
 }

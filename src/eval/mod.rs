@@ -9,6 +9,8 @@ mod light_field;
 mod localize_pick;
 mod machines;
 mod raster;
+mod scans;
+mod sink;
 
 pub use figures::{Figure, Status};
 
@@ -52,6 +54,8 @@ const PROGRAMS: &[Program] = &[
     Program { name: "light-field", run: light_field::run },
     Program { name: "infinite-scan", run: infinite_scan::run },
     Program { name: "table-5.1", run: localize_pick::run },
+    Program { name: "point-vs-line", run: scans::run },
+    Program { name: "fork", run: sink::run },
     Program { name: "two-arms", run: machines::two_arms },
     Program { name: "pr2", run: machines::pr2 },
     Program { name: "aibo", run: machines::aibo },
