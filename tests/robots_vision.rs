@@ -148,3 +148,50 @@ fn an_object_with_a_look_is_drawn_as_that_renderer_object_and_an_unknown_look_is
     let err = text(&o.stderr);
     assert!(err.contains("object `berry` has look = \"raspberry\"") && err.contains("strawberry"), "{err}");
 }
+
+/// `back --robot baxter_left --scene robots/scenes/SCENE --fast examples/PROGRAM` in `dir`.
+fn run_example(scene: &str, program: &str, dir: &std::path::Path) {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let o = Command::new(env!("CARGO_BIN_EXE_back"))
+        .args(["--robot", "baxter_left", "--scene"])
+        .arg(root.join("robots/scenes").join(scene))
+        .arg("--fast")
+        .arg(root.join("examples").join(program))
+        .current_dir(dir)
+        .output()
+        .expect("back runs");
+    assert_eq!(o.status.code(), Some(0), "{}{}", text(&o.stdout), text(&o.stderr));
+}
+
+/// The fraction of the pixels in [x0, x1) × [y0, y1) whose three channels are all ≥ 250.
+fn saturated(img: &image::RgbImage, x: std::ops::Range<u32>, y: std::ops::Range<u32>) -> f64 {
+    let n = (x.len() * y.len()) as f64;
+    let hits = y.flat_map(|v| x.clone().map(move |u| (u, v))).filter(|&(u, v)| img.get_pixel(u, v).0.iter().all(|c| *c >= 250));
+    hits.count() as f64 / n
+}
+
+#[test]
+fn a_point_scan_keeps_the_glass_blocks_highlight_and_a_line_scan_spreads_it() {
+    // The glass block stands in the middle of the 20 cm photographs (1 mm cells): straight under
+    // the still camera its flat top mirrors the light, in every frame; seen from along the
+    // 28 cm line, only from a few of them.
+    let d = scratch("point_and_line");
+    run_example("shiny_and_clear.toml", "point_and_line_photographs.back", &d);
+    let point = image::open(d.join("point-scan.png")).expect("point").to_rgb8();
+    let line = image::open(d.join("line-scan.png")).expect("line").to_rgb8();
+    assert_eq!(point.dimensions(), (201, 201));
+    let (p, l) = (saturated(&point, 91..111, 91..111), saturated(&line, 91..111, 91..111));
+    assert!(p > 0.5 && l < 0.1, "saturated on the glass block: point {p}, line {l}");
+}
+
+#[test]
+fn running_water_glints_in_one_frame_and_a_spiral_of_frames_averages_the_glints_out() {
+    let d = scratch("sink");
+    run_example("sink.toml", "sink_photographs.back", &d);
+    let one = image::open(d.join("sink-one-frame.png")).expect("one frame").to_rgb8();
+    let spiral = image::open(d.join("sink-spiral.png")).expect("spiral").to_rgb8();
+    assert_eq!(one.dimensions(), (241, 201));
+    let (w, h) = one.dimensions();
+    let (a, b) = (saturated(&one, 0..w, 0..h), saturated(&spiral, 0..w, 0..h));
+    assert!(a > 0.02 && b < a / 2.0, "glints: one frame {a}, spiral {b}");
+}

@@ -13,7 +13,7 @@ fn shipped(name: &str) -> Scene {
 
 #[test]
 fn the_shipped_scenes_are_the_specs() {
-    assert_eq!(SCENES.len(), 7);
+    assert_eq!(SCENES.len(), 9);
     let t = shipped("tabletop");
     let table = t.table.as_ref().expect("a table");
     assert_eq!((table.surface_z, table.extent), (-0.172, [[-1.0, 1.5], [-1.5, 1.5]]));

@@ -15,6 +15,8 @@ pub const SCENES: &[(&str, &str)] = &[
     ("room.toml", include_str!("../../scenes/room.toml")),
     ("floor.toml", include_str!("../../scenes/floor.toml")),
     ("pr2_room.toml", include_str!("../../scenes/pr2_room.toml")),
+    ("shiny_and_clear.toml", include_str!("../../scenes/shiny_and_clear.toml")),
+    ("sink.toml", include_str!("../../scenes/sink.toml")),
 ];
 
 /// Texture names a surface may use: the renderers know how to draw them (`magic_paper` is
