@@ -204,12 +204,7 @@ pub fn parse_scene(file: &str, text: &str) -> Result<Scene, SceneError> {
             if ![t.surface_z, x0, x1, y0, y1].iter().all(|v| v.is_finite()) {
                 return Err(err(span.clone(), "[table] surface_z and extent must be finite numbers".into()));
             }
-            if x0 >= x1 || y0 >= y1 {
-                return Err(err(
-                    span.clone(),
-                    format!("[table] extent must be [[x_lo, x_hi], [y_lo, y_hi]] with lo < hi, found {:?}", t.extent),
-                ));
-            }
+            check_extent(t.extent).map_err(|m| err(span.clone(), format!("[table] {m}")))?;
             check_look(&t.texture, &t.color).map_err(|m| err(span.clone(), format!("[table] {m}")))?;
             Some(t)
         }
@@ -250,16 +245,10 @@ pub fn parse_scene(file: &str, text: &str) -> Result<Scene, SceneError> {
         Some(w) => {
             let span = w.span();
             let w = w.into_inner();
-            let [[x0, x1], [y0, y1]] = w.extent;
             if table.is_none() {
                 return Err(err(span, "[water] stands on the table: the scene needs a [table]".into()));
             }
-            if ![x0, x1, y0, y1].iter().all(|v| v.is_finite()) || x0 >= x1 || y0 >= y1 {
-                return Err(err(
-                    span,
-                    format!("[water] extent must be [[x_lo, x_hi], [y_lo, y_hi]] with lo < hi, found {:?}", w.extent),
-                ));
-            }
+            check_extent(w.extent).map_err(|m| err(span.clone(), format!("[water] {m}")))?;
             if !(w.depth > 0.0 && w.depth <= 0.5) {
                 return Err(err(span, format!("[water] depth must be in (0, 0.5] m, found {}", w.depth)));
             }
@@ -325,6 +314,16 @@ pub fn parse_scene(file: &str, text: &str) -> Result<Scene, SceneError> {
         scene.walls.push(w);
     }
     Ok(scene)
+}
+
+/// An extent `[[x_lo, x_hi], [y_lo, y_hi]]` has finite bounds, lo < hi.
+fn check_extent(extent: [[f64; 2]; 2]) -> Result<(), String> {
+    let [[x0, x1], [y0, y1]] = extent;
+    if [x0, x1, y0, y1].iter().all(|v| v.is_finite()) && x0 < x1 && y0 < y1 {
+        Ok(())
+    } else {
+        Err(format!("extent must be [[x_lo, x_hi], [y_lo, y_hi]] with lo < hi, found {extent:?}"))
+    }
 }
 
 /// A surface is drawn with at most one of a colour and a known texture (neither: mid grey).
