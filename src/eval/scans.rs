@@ -57,8 +57,8 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
 
     let frames = |scan: &Scan| match scan {
         Scan::Point(n) => format!("{n} frames"),
-        // 28 cm at this fraction of the arm's 0.5 m/s, 30 frames a second.
-        Scan::Line(speed) => format!("about {:.0} frames", 30.0 * 0.28 / (0.5 * speed)),
+        // This fraction of the arm's top speed, 0.5 m/s; the camera gives 30 frames a second.
+        Scan::Line(speed) => format!("{:.0} cm/s, 30 frames a second,", 50.0 * speed),
         Scan::Spiral(..) => String::new(),
     };
     let mut report = format!(
