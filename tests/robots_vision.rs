@@ -166,7 +166,9 @@ fn run_example(scene: &str, program: &str, dir: &std::path::Path) {
 /// The fraction of the pixels in [x0, x1) × [y0, y1) whose three channels are all ≥ 250.
 fn saturated(img: &image::RgbImage, x: std::ops::Range<u32>, y: std::ops::Range<u32>) -> f64 {
     let n = (x.len() * y.len()) as f64;
-    let hits = y.flat_map(|v| x.clone().map(move |u| (u, v))).filter(|&(u, v)| img.get_pixel(u, v).0.iter().all(|c| *c >= 250));
+    let hits = y
+        .flat_map(|v| x.clone().map(move |u| (u, v)))
+        .filter(|&(u, v)| img.get_pixel(u, v).0.iter().all(|c| *c >= 250));
     hits.count() as f64 / n
 }
 
