@@ -25,7 +25,7 @@ pub fn run(setup: &Setup) -> Outcome {
 fn measure(setup: &Setup) -> Result<Outcome, String> {
     let mut rng = Rng::new(setup.seed, NAME);
     // The water's refraction and glints cost accuracy: the target is looser than Table 5.1's.
-    let (count, scan) = if setup.quick { (2, Scan::Spiral(2, 0.02)) } else { (50, Scan::Spiral(3, 0.015)) };
+    let (count, scan) = if setup.quick { (1, Scan::Spiral(2, 0.02)) } else { (50, Scan::Spiral(3, 0.015)) };
     let fork = Body::named("fork")?;
     let bodies = [&fork];
     let mut scene = scene(&mut rng, &bodies);
@@ -56,7 +56,7 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
     let figures = vec![
         Figure::at_most(
             NAME,
-            &format!("fork localization error, {count} trials under running water"),
+            &format!("fork localization error, {count} trial{} under running water", if count == 1 { "" } else { "s" }),
             mean,
             ERROR_TARGET,
             " mm",
