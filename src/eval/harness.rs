@@ -149,6 +149,13 @@ pub fn rows(v: &Value) -> Option<Vec<Vec<f64>>> {
     v.as_list()?.elems.iter().map(numbers).collect()
 }
 
+/// How far angle a is from angle b (radians) when turns of `period` do not count: a half turn
+/// for an outline that a half turn maps onto itself, a whole turn for any angle; in degrees.
+pub fn turn_error_deg(a: f64, b: f64, period: f64) -> f64 {
+    let d = (a - b).rem_euclid(period);
+    d.min(period - d).to_degrees()
+}
+
 /// What a scene object is to the simulator: a box (x, y, z) or a cylinder (diameter, height).
 #[derive(Clone, Copy)]
 pub enum Solid {

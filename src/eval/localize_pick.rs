@@ -4,10 +4,10 @@
 //! and with two others around them, and picked; every estimate and pick is checked against the
 //! simulator's truth, and a report in Table 5.1's columns is printed.
 
-use super::harness::{Look, Rng, Sim, Solid, TableScene};
+use super::harness::{turn_error_deg, Look, Rng, Sim, Solid, TableScene};
 use super::{Figure, Outcome, Setup};
 use back_lang::Value;
-use back_robots::sim::SimEvent;
+use back_robots::sim::{SimEvent, SimObject};
 use std::f64::consts::PI;
 
 const NAME: &str = "table-5.1";
@@ -81,15 +81,18 @@ impl Body {
         }
     }
 
-    /// Whether (x, y) lies on the footprint of this object at `pose`.
-    fn covers(&self, pose: &Pose, x: f64, y: f64) -> bool {
-        let (s, c) = pose.3.sin_cos();
-        let (dx, dy) = (x - pose.1, y - pose.2);
-        let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
-        if self.cylinder {
-            lx.hypot(ly) <= self.size[0] / 2.0
-        } else {
-            lx.abs() <= self.size[0] / 2.0 && ly.abs() <= self.size[1] / 2.0
+    /// The object as the simulator holds it, resting on the table at `pose`.
+    fn resting_at(&self, pose: &Pose) -> SimObject {
+        SimObject {
+            name: self.name.into(),
+            cylinder: self.cylinder,
+            size: self.size,
+            position: [pose.1, pose.2, 0.0],
+            yaw: pose.3,
+            color: [0; 3],
+            look: None,
+            graspable: true,
+            carried_by: None,
         }
     }
 
@@ -100,6 +103,7 @@ impl Body {
     /// (robots.md §7.4) does not look at the fingers on the way down, so it forgives errors up to
     /// the object's radius; a finger that lands on a glass puck does not pick it.
     pub fn fingers_clear(&self, truth: &Pose, x: f64, y: f64, theta: f64) -> bool {
+        let object = self.resting_at(truth);
         let (along, across) = ([-theta.sin(), theta.cos()], [theta.cos(), theta.sin()]);
         let steps = 8;
         [-1.0, 1.0].iter().all(|side| {
@@ -107,7 +111,7 @@ impl Body {
                 (0..=steps).all(|j| {
                     let a = side * (GRIPPER_OPENING / 2.0 + FINGER[1] * f64::from(i) / f64::from(steps));
                     let c = FINGER[0] * (f64::from(j) / f64::from(steps) - 0.5);
-                    !self.covers(truth, x + a * along[0] + c * across[0], y + a * along[1] + c * across[1])
+                    !object.footprint_contains(x + a * along[0] + c * across[0], y + a * along[1] + c * across[1], 0.0)
                 })
             })
         })
@@ -224,7 +228,8 @@ pub fn mean_ci(v: &[f64]) -> (f64, f64) {
 }
 
 /// How a run of the program scans: the spiral's turns and step, a point scan of so many frames,
-/// or a 28 cm line scan at this fraction of the arm's top speed (0.12: about 140 frames).
+/// or a 28 cm line scan at this fraction of the arm's top speed (0.12: about 130 frames, what
+/// the arm's acceleration leaves of 140).
 pub enum Scan {
     Spiral(u32, f64),
     Point(u32),
@@ -306,13 +311,9 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
         let errors: Vec<f64> = mine.iter().map(|(t, r)| r.error_mm(&t.target)).collect();
         let yaw: Vec<f64> = mine
             .iter()
-            .map(|(t, r)| {
-                // Modulo the outline's symmetry: a half turn (a quarter for a square), which the
-                // fingers do not mind either.
-                let period = b.symmetry();
-                let d = (r.theta - t.target.3).rem_euclid(period);
-                d.min(period - d).to_degrees()
-            })
+            // Modulo the outline's symmetry: a half turn (a quarter for a square), which the
+            // fingers do not mind either.
+            .map(|(t, r)| turn_error_deg(r.theta, t.target.3, b.symmetry()))
             .collect();
         let (mean, ci) = mean_ci(&errors);
         // Detection is classification of the object alone (the best model of all names it).

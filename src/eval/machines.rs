@@ -2,11 +2,11 @@
 //! arms carrying blocks at once, the PR2 at its table, the Aibo's walk and a drone's square.
 //! Every goal comes from the seed; every figure is read from the simulator's truth.
 
-use super::harness::{numbers, write_scene, Look, Rng, Sim, Solid, TableScene};
+use super::harness::{numbers, turn_error_deg, write_scene, Look, Rng, Sim, Solid, TableScene};
 use super::{Figure, Outcome, Setup};
 use back_robots::capability::AIBO_JOINTS;
 use back_robots::sim::{PartModel, SimEvent};
-use std::f64::consts::PI;
+use std::f64::consts::{PI, TAU};
 
 const TWO_ARMS: &str = include_str!("../../examples/baxter_two_arms.back");
 const PR2: &str = include_str!("../../examples/pr2_torso_head_arms.back");
@@ -31,12 +31,6 @@ fn wrap(name: &'static str, result: Result<Vec<Figure>, String>) -> Outcome {
 
 fn mm(a: [f64; 2], b: [f64; 2]) -> f64 {
     1e3 * (a[0] - b[0]).hypot(a[1] - b[1])
-}
-
-/// The angle a − b wrapped to (−π, π], in degrees.
-fn degrees_between(a: f64, b: f64) -> f64 {
-    let d = (a - b).rem_euclid(2.0 * PI);
-    (if d > PI { d - 2.0 * PI } else { d }).to_degrees()
 }
 
 pub fn two_arms(setup: &Setup) -> Outcome {
@@ -140,10 +134,10 @@ fn measure_pr2(setup: &Setup) -> Result<Vec<Figure>, String> {
     let axis = back_robots::pr2::head_pan_axis(lifted);
     let want_pan = (look[1] - axis[1]).atan2(look[0] - axis[0]);
     let want_tilt = (axis[2] - look[2]).atan2((look[0] - axis[0]).hypot(look[1] - axis[1]));
-    let gaze = degrees_between(head.0, want_pan).abs().max(degrees_between(head.1, want_tilt).abs());
+    let gaze = turn_error_deg(head.0, want_pan, TAU).max(turn_error_deg(head.1, want_tilt, TAU));
     let mut figures = vec![
         Figure::at_most(NAME, "base from its goal", mm([pose[0], pose[1]], [goal[0], goal[1]]), 5.0, " mm", 1),
-        Figure::at_most(NAME, "base heading from its goal", degrees_between(pose[2], goal[2]).abs(), 0.5, "°", 2),
+        Figure::at_most(NAME, "base heading from its goal", turn_error_deg(pose[2], goal[2], TAU), 0.5, "°", 2),
         Figure::at_most(NAME, "torso lift from its goal", 1e3 * (lifted - lift).abs(), 5.0, " mm", 1),
         Figure::at_most(NAME, "head pan/tilt from the look-at point", gaze, 0.6, "°", 2),
     ];
@@ -194,7 +188,7 @@ fn measure_aibo(setup: &Setup) -> Result<Vec<Figure>, String> {
     let wall = 1.5 - (first + 0.15);
     Ok(vec![
         Figure::at_most(NAME, "end of the walk from the dead-reckoned point", mm([x, y], want), 10.0, " mm", 1),
-        Figure::at_most(NAME, "heading from the turn", degrees_between(yaw, turn).abs(), 1.0, "°", 2),
+        Figure::at_most(NAME, "heading from the turn", turn_error_deg(yaw, turn, TAU), 1.0, "°", 2),
         Figure::at_most(
             NAME,
             "far-snout IR at the wall from the true distance",

@@ -4,8 +4,9 @@
 //! (`examples/localize_and_pick.back`) finds it by synthetic photography and servoing and picks
 //! it, trial after trial.
 
+use super::harness::{turn_error_deg, Rng};
 use super::localize_pick::{mean_ci, run_trials, scene, trials, Body, Scan, WORKSPACE};
-use super::{harness::Rng, Figure, Outcome, Setup};
+use super::{Figure, Outcome, Setup};
 
 const NAME: &str = "fork";
 
@@ -38,11 +39,8 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
     let yaw: Vec<f64> = trials
         .iter()
         .zip(&results)
-        .map(|(t, r)| {
-            // The fork is not symmetric, so its yaw is compared over a whole turn.
-            let d = (r.theta - t.target.3).rem_euclid(std::f64::consts::TAU);
-            d.min(std::f64::consts::TAU - d).to_degrees()
-        })
+        // The fork is not symmetric, so its yaw is compared over a whole turn.
+        .map(|(t, r)| turn_error_deg(r.theta, t.target.3, std::f64::consts::TAU))
         .collect();
     let picked = results.iter().filter(|r| r.picked).count();
     let clean = trials

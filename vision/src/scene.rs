@@ -494,49 +494,47 @@ impl Placed {
     /// first box.
     fn exit(&self, o: &Point3<f64>, d: &Vector3<f64>) -> Option<(f64, Vector3<f64>, bool)> {
         let h = self.kind.height;
-        let mut parts: Vec<(Option<[f64; 2]>, u8)> = vec![(z_span(o, d, 0.0, h), b'z')];
-        match &self.kind.shape {
+        // The solid is the intersection of up to three convex parts; a part a shape lacks is the
+        // whole of space, which a ray never leaves.
+        let everywhere = (Some([f64::NEG_INFINITY, f64::INFINITY]), Face::Flat);
+        let (second, third) = match &self.kind.shape {
             Shape::Boxes(boxes) => {
                 let b = boxes.first()?;
-                parts.push((axis_span(o.x, d.x, b[0], b[1]), b'x'));
-                parts.push((axis_span(o.y, d.y, b[2], b[3]), b'y'));
+                ((axis_span(o.x, d.x, b[0], b[1]), Face::EndX), (axis_span(o.y, d.y, b[2], b[3]), Face::EndY))
             }
-            Shape::Cylinder { radius } => parts.push((vertical_cylinder_span(o, d, *radius), b'c')),
+            Shape::Cylinder { radius } => ((vertical_cylinder_span(o, d, *radius), Face::Wall), everywhere),
             Shape::Dome { radius, sphere_radius } => {
-                parts.push((vertical_cylinder_span(o, d, *radius), b'c'));
                 let centre = Vector3::new(0.0, 0.0, h - sphere_radius);
-                parts.push((ellipsoid_span(o, d, centre, [*sphere_radius; 3]), b's'));
+                (
+                    (vertical_cylinder_span(o, d, *radius), Face::Wall),
+                    (ellipsoid_span(o, d, centre, [*sphere_radius; 3]), Face::Cap(centre, [*sphere_radius; 3])),
+                )
             }
-            Shape::HalfEllipsoid { semi } => parts.push((ellipsoid_span(o, d, Vector3::zeros(), *semi), b'e')),
-        }
-        let (mut t, mut which) = (f64::INFINITY, b'z');
-        for (span, part) in parts {
+            Shape::HalfEllipsoid { semi } => {
+                ((ellipsoid_span(o, d, Vector3::zeros(), *semi), Face::Cap(Vector3::zeros(), *semi)), everywhere)
+            }
+        };
+        let (mut t, mut face) = (f64::INFINITY, Face::Flat);
+        for (span, part) in [(z_span(o, d, 0.0, h), Face::Flat), second, third] {
             let [_, b] = span?;
             if b < t {
-                t = b;
-                which = part;
+                (t, face) = (b, part);
             }
         }
         if !t.is_finite() || t < 0.0 {
             return None;
         }
         let p = o + d * t;
-        let n = match which {
-            b'z' => Vector3::new(0.0, 0.0, d.z.signum()),
-            b'x' => Vector3::new(d.x.signum(), 0.0, 0.0),
-            b'y' => Vector3::new(0.0, d.y.signum(), 0.0),
-            b'c' => Vector3::new(p.x, p.y, 0.0).normalize(),
-            b's' => {
-                let Shape::Dome { sphere_radius, .. } = self.kind.shape else { return None };
-                (p.coords - Vector3::new(0.0, 0.0, h - sphere_radius)).normalize()
-            }
-            _ => {
-                let Shape::HalfEllipsoid { semi } = self.kind.shape else { return None };
-                Vector3::new(p.x / (semi[0] * semi[0]), p.y / (semi[1] * semi[1]), p.z / (semi[2] * semi[2]))
-                    .normalize()
+        let n = match face {
+            Face::Flat => Vector3::new(0.0, 0.0, d.z.signum()),
+            Face::EndX => Vector3::new(d.x.signum(), 0.0, 0.0),
+            Face::EndY => Vector3::new(0.0, d.y.signum(), 0.0),
+            Face::Wall => Vector3::new(p.x, p.y, 0.0).normalize(),
+            Face::Cap(c, semi) => {
+                (p.coords - c).component_div(&Vector3::from(semi).component_mul(&Vector3::from(semi))).normalize()
             }
         };
-        Some((t, n, which == b'z' && d.z < 0.0))
+        Some((t, n, matches!(face, Face::Flat) && d.z < 0.0))
     }
 
     /// Whether the map-frame point (x, y) lies on the object's footprint.
@@ -701,6 +699,17 @@ fn reflect(d: &Vector3<f64>, n: &Vector3<f64>) -> Vector3<f64> {
     d - n * (2.0 * d.dot(n))
 }
 
+/// Which part of a convex solid a ray leaves it through: the top or bottom, a box's x or y end,
+/// the vertical wall of a cylinder, or an ellipsoid (centre, semi-axes) capping it.
+#[derive(Clone, Copy)]
+enum Face {
+    Flat,
+    EndX,
+    EndY,
+    Wall,
+    Cap(Vector3<f64>, [f64; 3]),
+}
+
 /// The ray-parameter interval inside the slab lo ≤ o + d·t ≤ hi along one axis.
 fn axis_span(o: f64, d: f64, lo: f64, hi: f64) -> Option<[f64; 2]> {
     if d == 0.0 {
@@ -719,12 +728,15 @@ const PANEL_RADIANCE: f64 = 400.0;
 /// Whether the mirror image of the ray direction `d` about the unit normal `n` at `p` reaches
 /// the panel. The panel is never shadowed (the renderer casts no shadows, §17.4).
 fn mirror_hits_panel(p: &Point3<f64>, d: &Vector3<f64>, n: &Vector3<f64>, centre: [f64; 2]) -> bool {
-    let r = d - n * (2.0 * d.dot(n));
+    hits_panel(p, &reflect(d, n), centre)
+}
+
+/// Whether the ray from `p` along `r` reaches the panel centred over `centre`.
+fn hits_panel(p: &Point3<f64>, r: &Vector3<f64>, centre: [f64; 2]) -> bool {
     if r.z <= 0.0 {
         return false;
     }
-    let t = (PANEL_Z - p.z) / r.z;
-    let q = p + r * t;
+    let q = p + r * ((PANEL_Z - p.z) / r.z);
     (q.x - centre[0]).abs() <= PANEL_HALF[0] && (q.y - centre[1]).abs() <= PANEL_HALF[1]
 }
 
@@ -788,33 +800,46 @@ impl Water {
         (x0..=x1).contains(&x) && (y0..=y1).contains(&y)
     }
 
-    /// The surface's upward unit normal at (x, y) in frame `frame`: four waves of wavelengths
-    /// 8 to 30 mm in seeded directions, each a quarter of the steepest slope.
-    fn normal(&self, seed: u64, frame: u64, x: f64, y: f64) -> Vector3<f64> {
+    /// The surface in frame `frame`: four waves of wavelengths 8 to 30 mm in seeded directions,
+    /// each a quarter of the steepest slope, moved on by the frame's time (drawn once a frame,
+    /// not once a ray).
+    fn at_frame(&self, seed: u64, frame: u64) -> WaterFrame<'_> {
         let t = frame as f64 * FRAME_DT;
-        let (mut gx, mut gy) = (0.0, 0.0);
-        for k in 0..4u64 {
+        let waves = [0u64, 1, 2, 3].map(|k| {
             let lambda = 0.008 + 0.022 * unit(&[seed, tag::WATER, k, 0]);
-            let dir = TAU * unit(&[seed, tag::WATER, k, 1]);
-            let phase = TAU * unit(&[seed, tag::WATER, k, 2]);
-            let (uy, ux) = dir.sin_cos();
-            let arg = TAU * ((x * ux + y * uy) - WAVE_SPEED * t) / lambda + phase;
-            let slope = 0.25 * self.ripple * arg.cos();
-            gx += slope * ux;
-            gy += slope * uy;
-        }
-        Vector3::new(-gx, -gy, 1.0).normalize()
+            let (uy, ux) = (TAU * unit(&[seed, tag::WATER, k, 1])).sin_cos();
+            let phase = TAU * unit(&[seed, tag::WATER, k, 2]) - TAU * WAVE_SPEED * t / lambda;
+            Wave { k: TAU / lambda, dir: [ux, uy], phase }
+        });
+        WaterFrame { water: self, waves }
     }
 }
 
-/// The direction of a ray going from air into water through a surface of upward unit normal
-/// `n` (Snell's law; never total reflection on the way in).
-fn refract_into_water(d: &Vector3<f64>, n: &Vector3<f64>) -> Vector3<f64> {
-    let d = d.normalize();
-    let eta = 1.0 / WATER_INDEX;
-    let cos_i = -d.dot(n);
-    let k = 1.0 - eta * eta * (1.0 - cos_i * cos_i);
-    d * eta + n * (eta * cos_i - k.max(0.0).sqrt())
+/// One travelling wave at one frame: slope ∝ cos(k·(x·dir) + phase).
+#[derive(Clone, Copy)]
+struct Wave {
+    k: f64,
+    dir: [f64; 2],
+    phase: f64,
+}
+
+/// The water as one frame sees it.
+struct WaterFrame<'a> {
+    water: &'a Water,
+    waves: [Wave; 4],
+}
+
+impl WaterFrame<'_> {
+    /// The surface's upward unit normal at (x, y).
+    fn normal(&self, x: f64, y: f64) -> Vector3<f64> {
+        let (mut gx, mut gy) = (0.0, 0.0);
+        for w in &self.waves {
+            let slope = 0.25 * self.water.ripple * (w.k * (x * w.dir[0] + y * w.dir[1]) + w.phase).cos();
+            gx += slope * w.dir[0];
+            gy += slope * w.dir[1];
+        }
+        Vector3::new(-gx, -gy, 1.0).normalize()
+    }
 }
 
 /// An 8-bit RGB image, row-major.
@@ -902,23 +927,23 @@ impl SceneSpec {
     fn trace(&self, o: &Point3<f64>, d: &Vector3<f64>) -> Option<Hit> {
         // The nearest surface first; its albedo (the costly part) only for it.
         let mut table_t = (d.z < 0.0 && o.z > 0.0).then(|| -o.z / d.z);
-        let mut nearest: Option<(f64, Point3<f64>, Vector3<f64>, &Placed)> = None;
-        for obj in &self.objects {
+        let mut nearest: Option<(f64, Point3<f64>, Vector3<f64>, usize)> = None;
+        for (k, obj) in self.objects.iter().enumerate() {
             if obj.missed(o, d) {
                 continue;
             }
             if let Some((t, q, n)) = obj.intersect(o, d) {
                 let closer = nearest.as_ref().map_or(table_t.is_none_or(|tt| t < tt), |b| t < b.0);
                 if closer {
-                    nearest = Some((t, q, n, obj));
+                    nearest = Some((t, q, n, k));
                     table_t = None;
                 }
             }
         }
-        if let Some((t, q, n, obj)) = nearest {
+        if let Some((t, q, n, k)) = nearest {
+            let obj = &self.objects[k];
             let normal = obj.dir_from_object(&n);
-            let object = self.objects.iter().position(|p| std::ptr::eq(p, obj));
-            return Some(Hit { t, albedo: obj.albedo(&q, n.z), normal, specular: obj.kind.specular, object });
+            return Some(Hit { t, albedo: obj.albedo(&q, n.z), normal, specular: obj.kind.specular, object: Some(k) });
         }
         let t = table_t?;
         let p = o + d * t;
@@ -936,18 +961,24 @@ impl SceneSpec {
         }
     }
 
-    /// The radiance seen along a ray in frame `frame`: through the water first where the ray
-    /// meets its surface before anything else.
-    fn radiance(&self, o: &Point3<f64>, d: &Vector3<f64>, frame: u64) -> [f64; 3] {
-        if let Some(w) = self.water.as_ref().filter(|w| d.z < 0.0 && o.z > w.depth) {
-            let t = (w.depth - o.z) / d.z;
+    /// The radiance seen along a ray through the frame's water, if any: through the water
+    /// first where the ray meets its surface before anything else.
+    fn radiance(&self, o: &Point3<f64>, d: &Vector3<f64>, water: Option<&WaterFrame>) -> [f64; 3] {
+        if let Some(w) = water.filter(|w| d.z < 0.0 && o.z > w.water.depth) {
+            let t = (w.water.depth - o.z) / d.z;
             let p = o + d * t;
-            let above = || self.trace(o, d).is_some_and(|hit| hit.t < t);
-            if w.covers(p.x, p.y) && !above() {
-                let n = w.normal(self.seed, frame, p.x, p.y);
+            if w.water.covers(p.x, p.y) {
+                // Only an object taller than the water can be met before its surface.
+                if self.objects.iter().any(|obj| obj.kind.height > w.water.depth) {
+                    if let Some(hit) = self.trace(o, d).filter(|hit| hit.t < t) {
+                        return self.shade_hit(o, d, &hit, 0);
+                    }
+                }
+                let n = w.normal(p.x, p.y);
                 let glint = if mirror_hits_panel(&p, d, &n, self.light) { WATER_KS * PANEL_RADIANCE } else { 0.0 };
-                let below = self.shade(&p, &refract_into_water(d, &n));
-                return below.map(|l| WATER_TRANSMISSION * l + glint);
+                // Into the denser water there is no total reflection.
+                let into = refract(&d.normalize(), &n, 1.0 / WATER_INDEX).unwrap_or(*d);
+                return self.shade(&p, &into).map(|l| WATER_TRANSMISSION * l + glint);
             }
         }
         self.shade(o, d)
@@ -961,10 +992,16 @@ impl SceneSpec {
     }
 
     fn shade_bounced(&self, o: &Point3<f64>, d: &Vector3<f64>, bounces: u32) -> [f64; 3] {
-        let Some(hit) = self.trace(o, d) else {
+        match self.trace(o, d) {
+            Some(hit) => self.shade_hit(o, d, &hit, bounces),
             // Only a ray a mirror or glass sent upwards gets here: the panel, or the room.
-            return if bounces > 0 && d.z > 0.0 { [self.sky(o, d); 3] } else { [0.0; 3] };
-        };
+            None if bounces > 0 && d.z > 0.0 => [self.sky(o, d); 3],
+            None => [0.0; 3],
+        }
+    }
+
+    /// The radiance of `hit`, the first surface along the ray from `o` along `d`.
+    fn shade_hit(&self, o: &Point3<f64>, d: &Vector3<f64>, hit: &Hit, bounces: u32) -> [f64; 3] {
         let p = o + d * hit.t;
         let lit = hit.albedo.map(|a| a * (0.35 + 0.65 * hit.normal.z.max(0.0)));
         // Matte surfaces skip the mirror ray altogether, so their radiance is exactly what it
@@ -974,18 +1011,15 @@ impl SceneSpec {
         } else {
             0.0
         };
-        let optics = hit.object.map_or(Optics::Opaque, |k| self.objects[k].kind.optics);
-        match optics {
-            Optics::Opaque => lit.map(|l| l + highlight),
-            Optics::Mirror => {
+        match hit.object.map(|k| (k, self.objects[k].kind.optics)) {
+            None | Some((_, Optics::Opaque)) => lit.map(|l| l + highlight),
+            Some((_, Optics::Mirror)) => {
                 let r = reflect(&d.normalize(), &hit.normal);
                 let seen = self.follow(&p, &r, bounces);
                 [0, 1, 2].map(|c| 0.15 * lit[c] + MIRROR_KEEPS * seen[c])
             }
-            Optics::Glass => {
-                let seen =
-                    hit.object.map_or([ROOM_RADIANCE; 3], |k| self.through_glass(k, &p, d, &hit.normal, bounces));
-                seen.map(|l| GLASS_KEEPS * l + highlight)
+            Some((k, Optics::Glass)) => {
+                self.through_glass(k, &p, d, &hit.normal, bounces).map(|l| GLASS_KEEPS * l + highlight)
             }
         }
     }
@@ -1001,10 +1035,7 @@ impl SceneSpec {
 
     /// What an upward ray that meets nothing sees: the panel's radiance, or the dim room.
     fn sky(&self, o: &Point3<f64>, d: &Vector3<f64>) -> f64 {
-        let t = (PANEL_Z - o.z) / d.z;
-        let q = o + d * t;
-        let on_panel = (q.x - self.light[0]).abs() <= PANEL_HALF[0] && (q.y - self.light[1]).abs() <= PANEL_HALF[1];
-        if on_panel {
+        if hits_panel(o, d, self.light) {
             PANEL_RADIANCE
         } else {
             ROOM_RADIANCE
@@ -1044,8 +1075,9 @@ impl SceneSpec {
         let s = quality.samples();
         let (w, h) = (cam.width as usize, cam.height as usize);
         let gain = 0.98 + 0.04 * unit(&[self.seed, tag::GAIN, frame]);
-        // The reconstruction's own pixel → ray map (§3.2), built once per frame.
+        // The reconstruction's own pixel → ray map (§3.2) and the water, once per frame.
         let rays = RayGeometry::new(cam, t_mc);
+        let water = self.water.as_ref().map(|w| w.at_frame(self.seed, frame));
         let origin = rays.origin;
         // â and b̂ of every sub-sample column and row, each computed as the pixel loop would.
         let at = |p: usize, k: u32| p as f64 + (f64::from(k) + 0.5) / f64::from(s) - 0.5;
@@ -1069,7 +1101,7 @@ impl SceneSpec {
                 for b in &bhat {
                     for a in &ahat {
                         let d = rays.direction(a[u], b[v]);
-                        let r = self.radiance(&origin, &d, frame);
+                        let r = self.radiance(&origin, &d, water.as_ref());
                         for c in 0..3 {
                             sum[c] += r[c];
                         }
