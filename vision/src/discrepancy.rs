@@ -69,6 +69,31 @@ pub(crate) fn ln_normal(x: f64, mu: f64, s2: f64) -> f64 {
     -(x - mu) * (x - mu) / (2.0 * s2) - 0.5 * (std::f64::consts::TAU * s2).ln()
 }
 
+/// ln N(x; μ, s²) per colour channel with the parts that do not depend on x worked out once
+/// (a model's cell is scored at every candidate of a search): the same numbers as `ln_normal`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LnNormal3 {
+    mean: [f64; 3],
+    two_var: [f64; 3],
+    half_ln: [f64; 3],
+}
+
+impl LnNormal3 {
+    pub(crate) fn new(mean: [f64; 3], var: [f64; 3]) -> LnNormal3 {
+        LnNormal3 {
+            mean,
+            two_var: var.map(|s2| 2.0 * s2),
+            half_ln: var.map(|s2| 0.5 * (std::f64::consts::TAU * s2).ln()),
+        }
+    }
+
+    /// ln N(x; μ, s²) of channel `ch`.
+    pub(crate) fn at(&self, ch: usize, x: f64) -> f64 {
+        let mu = self.mean[ch];
+        -(x - mu) * (x - mu) / self.two_var[ch] - self.half_ln[ch]
+    }
+}
+
 impl DiscrepancySettings {
     /// s² per channel of a predicted cell: the regularised variance of §10.2 (also the
     /// prediction's side of a model's score, §11.3).
@@ -283,5 +308,19 @@ mod tests {
         let pred = StatsMap { grid, cells: vec![cell([0.0; 3], 10.0)], height: None };
         let d = discrepancy(&obs, &pred, &DiscrepancySettings::default()).unwrap();
         assert_eq!((d.valid[0], d.magnitude[0]), (false, 0.0));
+    }
+}
+
+#[cfg(test)]
+mod ln_normal_tests {
+    use super::*;
+
+    #[test]
+    fn the_worked_out_gaussian_gives_the_same_numbers_as_ln_normal() {
+        let g = LnNormal3::new([10.0, 128.5, 250.0], [16.0, 0.37, 900.0]);
+        for (ch, x) in [(0, 3.0), (1, 128.0), (2, 10.0), (0, 10.0)] {
+            let (mu, s2) = ([10.0, 128.5, 250.0][ch], [16.0, 0.37, 900.0][ch]);
+            assert_eq!(g.at(ch, x).to_bits(), ln_normal(x, mu, s2).to_bits());
+        }
     }
 }

@@ -3,7 +3,7 @@
 //! scene's discrepancy density, scoring by the log-likelihood ratio of model against prediction,
 //! parabolic refinement, classification, composition of predicted objects, and greedy inference.
 
-use crate::discrepancy::{ln_normal, DiscrepancySettings};
+use crate::discrepancy::{ln_normal, DiscrepancySettings, LnNormal3};
 use crate::error::{Result, VisionError};
 use crate::grid::{CellStats, GridSpec, StatsMap};
 use rayon::prelude::*;
@@ -226,7 +226,10 @@ pub fn score(
                 return None;
             }
             let (model, _) = sample(m, qx, qy, settings.min_count)?;
-            Some(((i + g.nx as i64 * j) as usize, model.mean, model.var.map(|v| v.max(settings.sigma2_min))))
+            Some((
+                (i + g.nx as i64 * j) as usize,
+                LnNormal3::new(model.mean, model.var.map(|v| v.max(settings.sigma2_min))),
+            ))
         });
     let background = |k: usize| background_term(&observed.cells[k], &predicted.cells[k], settings, change);
     tally(supported, observed, background, settings.min_coverage)
@@ -236,7 +239,7 @@ pub fn score(
 /// supported offsets (di, dj) and the model's Gaussian there (a candidate sits on a cell
 /// centre, so every candidate of that orientation shares these samples).
 struct TurnedModel {
-    offsets: Vec<(i64, i64, [f64; 3], [f64; 3])>,
+    offsets: Vec<(i64, i64, LnNormal3)>,
 }
 
 impl TurnedModel {
@@ -250,7 +253,7 @@ impl TurnedModel {
                     continue;
                 }
                 if let Some((model, _)) = sample(m, qx, qy, settings.min_count) {
-                    offsets.push((di, dj, model.mean, model.var.map(|v| v.max(settings.sigma2_min))));
+                    offsets.push((di, dj, LnNormal3::new(model.mean, model.var.map(|v| v.max(settings.sigma2_min)))));
                 }
             }
         }
@@ -285,19 +288,19 @@ fn background_term(
 /// (cell, mean, floored variance) and each cell's background term: Σ over covered cells of
 /// ln N(observed; model) − background; −∞ below the minimum coverage.
 fn tally(
-    supported: impl Iterator<Item = (usize, [f64; 3], [f64; 3])>,
+    supported: impl Iterator<Item = (usize, LnNormal3)>,
     observed: &StatsMap,
     background: impl Fn(usize) -> Option<f64>,
     min_coverage: f64,
 ) -> f64 {
     let (mut total, mut support, mut covered) = (0.0, 0u64, 0u64);
-    for (k, mean, var) in supported {
+    for (k, gaussian) in supported {
         support += 1;
         let Some(b) = background(k) else { continue };
         covered += 1;
         let o = &observed.cells[k];
         for ch in 0..3 {
-            total += ln_normal(o.mean[ch], mean[ch], var[ch]);
+            total += gaussian.at(ch, o.mean[ch]);
         }
         total -= b;
     }
@@ -320,9 +323,9 @@ fn score_on_cell(
 ) -> f64 {
     let g = &observed.grid;
     let (nx, ny) = (i64::from(g.nx), i64::from(g.ny));
-    let supported = t.offsets.iter().filter_map(|&(di, dj, mean, var)| {
+    let supported = t.offsets.iter().filter_map(|&(di, dj, gaussian)| {
         let (i, j) = (ci + di, cj + dj);
-        (i >= 0 && j >= 0 && i < nx && j < ny).then(|| ((i + nx * j) as usize, mean, var))
+        (i >= 0 && j >= 0 && i < nx && j < ny).then_some(((i + nx * j) as usize, gaussian))
     });
     tally(supported, observed, |k| terms[k], settings.min_coverage)
 }

@@ -53,6 +53,31 @@ fn normal_of(h: u64) -> f64 {
     (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
 }
 
+/// Two independent standard normals of a hash by the polar form of Box–Muller (Marsaglia): points
+/// of the square [−1, 1]² are drawn from the hash until one falls inside the unit circle, so no
+/// sine or cosine is needed (the sensor noise of every pixel of every frame is drawn this way).
+fn normal_pair_of(h: u64) -> [f64; 2] {
+    for k in 0..64 {
+        let x = 2.0 * to_unit(mix(h, 2 * k + 1)) - 1.0;
+        let y = 2.0 * to_unit(mix(h, 2 * k + 2)) - 1.0;
+        let s = x * x + y * y;
+        if s > 0.0 && s < 1.0 {
+            let f = (-2.0 * s.ln() / s).sqrt();
+            return [x * f, y * f];
+        }
+    }
+    // 64 points all outside the circle: probability (1 − π/4)⁶⁴, about 10⁻⁴³.
+    [0.0, 0.0]
+}
+
+/// A pixel's sensor noise, σ = 2 per channel: red and green from one polar pair, blue from a
+/// second.
+fn sensor_noise(pixel: u64) -> [f64; 3] {
+    let [r, g] = normal_pair_of(hash_on(pixel, &[0]));
+    let [b, _] = normal_pair_of(hash_on(pixel, &[2]));
+    [2.0 * r, 2.0 * g, 2.0 * b]
+}
+
 /// Purpose tags, so that no two uses share a stream of numbers.
 mod tag {
     pub const VALUE_NOISE: u64 = 1;
@@ -90,28 +115,40 @@ fn lattice_value(seed: u64, salt: u64, i: i64, j: i64) -> [f64; 3] {
     [0u64, 1, 2].map(|c| to_unit(mix(prefix, c)) * 2.0 - 1.0)
 }
 
-/// The table texture's lattice values over |x|, |y| ≤ 0.6 m, computed once: the same numbers as
-/// `lattice_value`, looked up instead of hashed for every sample of every frame.
+/// The table texture's lattice values, worked out a tile at a time when a ray first lands there:
+/// the same numbers as `lattice_value`, looked up instead of hashed for every sample of every
+/// frame. The tiles cover |x|, |y| ≤ 3 m (the sim's tables and floors); beyond, the hash is used.
 struct Lattice {
-    half: i64,
-    values: Vec<[f64; 3]>,
+    tiles: Vec<std::sync::OnceLock<Box<[[f64; 3]]>>>,
 }
 
 impl Lattice {
+    /// Lattice points per tile side, and tiles per side of the covered square.
+    const TILE: i64 = 64;
+    const TILES: i64 = 32;
+    const HALF: i64 = Self::TILE * Self::TILES / 2;
+
     fn at(&self, i: i64, j: i64) -> Option<[f64; 3]> {
-        let side = 2 * self.half + 1;
-        let (a, b) = (i + self.half, j + self.half);
-        ((0..side).contains(&a) && (0..side).contains(&b)).then(|| self.values[(b * side + a) as usize])
+        let side = Self::TILE * Self::TILES;
+        let (a, b) = (i + Self::HALF, j + Self::HALF);
+        if !(0..side).contains(&a) || !(0..side).contains(&b) {
+            return None;
+        }
+        let (ta, tb) = (a / Self::TILE, b / Self::TILE);
+        let tile = self.tiles.get((tb * Self::TILES + ta) as usize)?.get_or_init(|| {
+            let (i0, j0) = (ta * Self::TILE - Self::HALF, tb * Self::TILE - Self::HALF);
+            (0..Self::TILE)
+                .flat_map(|dj| (0..Self::TILE).map(move |di| lattice_value(TEXTURE_SEED, 0, i0 + di, j0 + dj)))
+                .collect()
+        });
+        tile.get(((b % Self::TILE) * Self::TILE + a % Self::TILE) as usize).copied()
     }
 }
 
 fn table_lattice() -> &'static Lattice {
     static LATTICE: std::sync::OnceLock<Lattice> = std::sync::OnceLock::new();
-    LATTICE.get_or_init(|| {
-        let half = (0.6f64 / 0.003).ceil() as i64;
-        let values =
-            (-half..=half).flat_map(|j| (-half..=half).map(move |i| lattice_value(TEXTURE_SEED, 0, i, j))).collect();
-        Lattice { half, values }
+    LATTICE.get_or_init(|| Lattice {
+        tiles: (0..Lattice::TILES * Lattice::TILES).map(|_| std::sync::OnceLock::new()).collect(),
     })
 }
 
@@ -192,9 +229,13 @@ impl Shape {
     fn bound(&self) -> f64 {
         match self {
             // A box's farthest corner: its largest |x| with its largest |y|.
-            Shape::Boxes(boxes) => {
-                boxes.iter().map(|b| b[0].abs().max(b[1].abs()).hypot(b[2].abs().max(b[3].abs()))).fold(0.0, f64::max)
-            }
+            Shape::Boxes(boxes) => boxes
+                .iter()
+                .map(|b| {
+                    let (x, y) = (b[0].abs().max(b[1].abs()), b[2].abs().max(b[3].abs()));
+                    (x * x + y * y).sqrt()
+                })
+                .fold(0.0, f64::max),
             Shape::Cylinder { radius } | Shape::Dome { radius, .. } => *radius,
             Shape::HalfEllipsoid { semi } => semi[0].max(semi[1]),
         }
@@ -370,6 +411,30 @@ impl Placed {
         let (s, c) = self.theta.sin_cos();
         let (dx, dy) = (p.x - self.x, p.y - self.y);
         Point3::new(c * dx + s * dy, -s * dx + c * dy, p.z)
+    }
+
+    /// Whether a ray of a frame may meet the object: rays leave the camera along
+    /// D = A·(â, b̂, 1) with â in `a` and b̂ in `b`, so in the coordinates q = A⁻¹(p − origin)
+    /// they fill the pyramid q.z > 0, a₀ ≤ q.x/q.z ≤ a₁, b₀ ≤ q.y/q.z ≤ b₁. A box around the
+    /// object all of whose corners lie outside one face of the pyramid lies outside it.
+    fn may_be_seen(&self, rays: &RayGeometry, a: [f64; 2], b: [f64; 2]) -> bool {
+        let Some(inverse) = rays.a.try_inverse() else { return true };
+        let r = self.kind.shape.bound() * (1.0 + 1e-6) + 1e-6;
+        let (z0, z1) = (-1e-6, self.kind.height * (1.0 + 1e-6) + 1e-6);
+        let corners: Vec<Vector3<f64>> = [(-r, -r, z0), (r, -r, z0), (-r, r, z0), (r, r, z0)]
+            .into_iter()
+            .flat_map(|(dx, dy, z)| [(dx, dy, z), (dx, dy, z1)])
+            .map(|(dx, dy, z)| inverse * (Point3::new(self.x + dx, self.y + dy, z) - rays.origin))
+            .collect();
+        // Each corner's side of the five faces (negative: outside), counted only when clearly so.
+        let sides: Vec<[bool; 5]> = corners
+            .iter()
+            .map(|q| {
+                let tolerance = -1e-9 * (q.x.abs() + q.y.abs() + q.z.abs());
+                [q.z, q.x - a[0] * q.z, a[1] * q.z - q.x, q.y - b[0] * q.z, b[1] * q.z - q.y].map(|f| f < tolerance)
+            })
+            .collect();
+        !(0..5).any(|face| sides.iter().all(|outside| outside[face]))
     }
 
     fn dir_to_object(&self, d: &Vector3<f64>) -> Vector3<f64> {
@@ -1085,15 +1150,23 @@ impl SceneSpec {
             (0..s).map(|sx| (0..w).map(|u| cam.undistort(0, at(u, sx) - cam.principal[0])).collect()).collect();
         let bhat: Vec<Vec<f64>> =
             (0..s).map(|sy| (0..h).map(|v| cam.undistort(1, at(v, sy) - cam.principal[1])).collect()).collect();
+        let seen;
+        let scene = match self.seen_from(&rays, &ahat, &bhat) {
+            Some(s) => {
+                seen = s;
+                &seen
+            }
+            None => self,
+        };
         let mut rgb = vec![0u8; w * h * 3];
         rgb.par_chunks_mut(w * 3).enumerate().for_each(|(v, row)| {
             for u in 0..w {
                 let pixel = hash(&[self.seed, tag::SENSOR_NOISE, frame, (v * w + u) as u64]);
-                let noise = |c: u64| 2.0 * normal_of(hash_on(pixel, &[c]));
+                let noise = sensor_noise(pixel);
                 let px = &mut row[u * 3..u * 3 + 3];
                 if under_gripper(cam, u as f64, v as f64) {
                     for (c, (p, base)) in px.iter_mut().zip([35.0, 35.0, 38.0]).enumerate() {
-                        *p = (base + noise(c as u64)).round().clamp(0.0, 255.0) as u8;
+                        *p = (base + noise[c]).round().clamp(0.0, 255.0) as u8;
                     }
                     continue;
                 }
@@ -1101,7 +1174,7 @@ impl SceneSpec {
                 for b in &bhat {
                     for a in &ahat {
                         let d = rays.direction(a[u], b[v]);
-                        let r = self.radiance(&origin, &d, water.as_ref());
+                        let r = scene.radiance(&origin, &d, water.as_ref());
                         for c in 0..3 {
                             sum[c] += r[c];
                         }
@@ -1109,11 +1182,33 @@ impl SceneSpec {
                 }
                 let n = f64::from(s * s);
                 for c in 0..3 {
-                    px[c] = (gain * sum[c] / n + noise(c as u64)).round().clamp(0.0, 255.0) as u8;
+                    px[c] = (gain * sum[c] / n + noise[c]).round().clamp(0.0, 255.0) as u8;
                 }
             }
         });
         RgbImage { width: cam.width, height: cam.height, rgb }
+    }
+
+    /// The scene without the objects no ray of the frame can meet (every object is tested
+    /// against every ray, so a parked object out of view would cost as much as one in it);
+    /// `None` when nothing is left out, or when a mirror, glass or water sends rays where the
+    /// camera does not look.
+    fn seen_from(&self, rays: &RayGeometry, ahat: &[Vec<f64>], bhat: &[Vec<f64>]) -> Option<SceneSpec> {
+        if self.water.is_some() || self.objects.iter().any(|o| o.kind.optics != Optics::Opaque) {
+            return None;
+        }
+        let range = |v: &[Vec<f64>]| {
+            v.iter().flatten().fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], &x| [lo.min(x), hi.max(x)])
+        };
+        let (a, b) = (range(ahat), range(bhat));
+        let objects: Vec<Placed> = self.objects.iter().filter(|o| o.may_be_seen(rays, a, b)).cloned().collect();
+        (objects.len() < self.objects.len()).then(|| SceneSpec {
+            table: self.table.clone(),
+            objects,
+            seed: self.seed,
+            light: self.light,
+            water: None,
+        })
     }
 
     /// The top-most surface height at a map point (0 on the bare table).
@@ -1600,5 +1695,69 @@ impl GroundTruth {
             bytes.extend(self.specular.iter().flat_map(|s| s.to_le_bytes()));
         }
         std::fs::write(t.join("layers.bin"), bytes).map_err(io)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_table_lattice_holds_the_hashed_values_on_tile_edges_and_beyond_its_square() {
+        let lattice = table_lattice();
+        let edge = Lattice::HALF;
+        for (i, j) in [(0, 0), (-1, -1), (63, 64), (-64, -65), (200, -333), (edge - 1, -edge), (-edge, edge - 1)] {
+            assert_eq!(lattice.at(i, j), Some(lattice_value(TEXTURE_SEED, 0, i, j)), "({i}, {j})");
+        }
+        assert_eq!(lattice.at(edge, 0), None);
+        assert_eq!(lattice.at(0, -edge - 1), None);
+    }
+
+    #[test]
+    fn a_frame_leaves_out_only_the_objects_none_of_its_rays_can_meet() {
+        let cam = CameraModel::baxter_wrist();
+        let t_mc = ee_pose(0.0, 0.0) * cam.hand_offset;
+        let place = |name: &str, x: f64, y: f64| Placed {
+            kind: object_kind(name).expect("a Table 5.1 object"),
+            x,
+            y,
+            theta: 0.3,
+        };
+        let near = vec![place("duploTall", 0.0, 0.0)];
+        // The camera sees the table over x −0.22 … 0.144, y −0.274 … 0.297: one object far off,
+        // one just beyond the edge, and bananas across two edges.
+        let mut all = near.clone();
+        all.extend([place("mustard", 0.8, 0.0), place("padlock", 0.0, -0.32), place("banana", 0.16, 0.0)]);
+        all.push(place("banana", 0.0, 0.31));
+        let scene = |objects: Vec<Placed>| SceneSpec::new(Table::MagicPaper, objects, 3);
+        let full = scene(all.clone());
+        let rays = RayGeometry::new(&cam, &t_mc);
+        let (ahat, bhat) = cam.tables();
+        let seen = full.seen_from(&rays, &[ahat], &[bhat]).expect("the far objects are left out");
+        let names: Vec<&str> = seen.objects.iter().map(|o| o.kind.name.as_str()).collect();
+        assert_eq!(names, ["duploTall", "banana", "banana"]);
+        // What is left out changes no pixel.
+        let pixels = |s: &SceneSpec| s.render_frame(&cam, &t_mc, 0, Quality::Fast).rgb;
+        let kept = scene(all.into_iter().filter(|o| o.kind.name != "mustard" && o.kind.name != "padlock").collect());
+        assert_eq!(pixels(&full), pixels(&kept));
+        assert_ne!(pixels(&full), pixels(&scene(near)), "the bananas at the edges are in view");
+    }
+
+    #[test]
+    fn the_sensor_noise_is_normal_with_sigma_two_and_its_channels_are_independent() {
+        let n = 200_000u64;
+        let draws: Vec<[f64; 3]> = (0..n).map(|p| sensor_noise(hash(&[1, tag::SENSOR_NOISE, 0, p]))).collect();
+        for c in 0..3 {
+            let mean = draws.iter().map(|d| d[c]).sum::<f64>() / n as f64;
+            let var = draws.iter().map(|d| (d[c] - mean).powi(2)).sum::<f64>() / n as f64;
+            let beyond = draws.iter().filter(|d| (d[c] - mean).abs() > 2.0 * 1.96).count() as f64 / n as f64;
+            assert!(mean.abs() < 0.02, "channel {c}: mean {mean}");
+            assert!((var.sqrt() - 2.0).abs() < 0.02, "channel {c}: σ {}", var.sqrt());
+            assert!((beyond - 0.05).abs() < 0.003, "channel {c}: {beyond} beyond 1.96 σ");
+        }
+        for (a, b) in [(0, 1), (0, 2), (1, 2)] {
+            let r = draws.iter().map(|d| d[a] * d[b]).sum::<f64>() / n as f64 / 4.0;
+            assert!(r.abs() < 0.01, "channels {a}, {b}: correlation {r}");
+        }
     }
 }
