@@ -239,6 +239,20 @@ pub enum Scan {
 /// The side of a trial's photograph the program uses unless told (`mapExtent`).
 pub const MAP_EXTENT: f64 = 0.16;
 
+/// How the program photographs: the scan, the photograph's side, and the height above which an
+/// object is photographed with every cell at its most likely depth (`tallAbove`).
+pub struct Photography {
+    pub scan: Scan,
+    pub map_extent: f64,
+    pub tall_above: f64,
+}
+
+/// Table 5.1's: objects over 6 cm (`duploTall`, `mustard`) are photographed all in focus.
+const TALL_ABOVE: f64 = 0.06;
+/// `tallAbove` for programs whose objects are all low: every photograph focused on the table
+/// (the depth sweep reads a glass puck's highlights, mirrored from the light 1.2 m up, as tall).
+pub const NEVER_TALL: f64 = 1.0;
+
 /// Runs `examples/localize_and_pick.back` on `scene` (written as `file`) with these objects and
 /// trials and the scan: each trial's result and the picks the simulator saw.
 pub fn run_trials(
@@ -247,8 +261,7 @@ pub fn run_trials(
     scene: &TableScene,
     bodies: &[&Body],
     trials: &[Trial],
-    scan: &Scan,
-    map_extent: f64,
+    photography: &Photography,
 ) -> Result<(Vec<Result5>, usize), String> {
     let path = scene.write(setup, file)?;
     let mut sim = Sim::start("baxter_left", &path)?;
@@ -261,13 +274,14 @@ pub fn run_trials(
             format!("( {} ( {clutter}) ) ", pose_text(&t.target))
         })
         .collect();
+    let Photography { scan, map_extent, tall_above } = photography;
     let scan = match scan {
         Scan::Spiral(turns, step) => format!("{turns} \"scanTurns\" store {step} \"scanStep\" store"),
         Scan::Point(frames) => format!("\"point\" \"scanKind\" store {frames} \"pointFrames\" store"),
         Scan::Line(speed) => format!("\"line\" \"scanKind\" store {speed} \"lineSpeed\" store"),
     };
     let params = format!(
-        "( {objects}) \"objectNames\" store ( {list}) \"trials\" store {} \"workspaceX\" store {} \"workspaceY\" store {scan} {map_extent} \"mapExtent\" store",
+        "( {objects}) \"objectNames\" store ( {list}) \"trials\" store {} \"workspaceX\" store {} \"workspaceY\" store {scan} {map_extent} \"mapExtent\" store {tall_above} \"tallAbove\" store",
         WORKSPACE[0], WORKSPACE[1]
     );
     sim.run(m, "<eval>", &params, 5.0)?;
@@ -296,7 +310,8 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
     let bodies: Vec<&Body> = all.iter().filter(|b| names.is_empty() || names.contains(&b.name)).collect();
     let scene = scene(&mut rng, &bodies);
     let trials = trials(&mut rng, &bodies, plain, cluttered);
-    let (results, picked_events) = run_trials(setup, "table_5_1.toml", &scene, &bodies, &trials, &scan, MAP_EXTENT)?;
+    let photography = Photography { scan, map_extent: MAP_EXTENT, tall_above: TALL_ABOVE };
+    let (results, picked_events) = run_trials(setup, "table_5_1.toml", &scene, &bodies, &trials, &photography)?;
 
     let mut report = String::from(
         "Table 5.1 (simulated): localization by synthetic photography and servoing, and picking\n\

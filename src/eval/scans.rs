@@ -4,7 +4,9 @@
 //! the camera still) and once with a line scan (about 140 frames over 28 cm), its models captured
 //! with that scan; the report gives each object's localization error, classification and picks.
 
-use super::localize_pick::{mean_ci, run_trials, scene, trials, Body, Result5, Scan, Trial, MAP_EXTENT, WORKSPACE};
+use super::localize_pick::{
+    mean_ci, run_trials, scene, trials, Body, Photography, Result5, Scan, Trial, MAP_EXTENT, NEVER_TALL, WORKSPACE,
+};
 use super::{harness::Rng, Figure, Outcome, Setup};
 
 const NAME: &str = "point-vs-line";
@@ -50,10 +52,11 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
     let mut scene = scene(&mut rng, &bodies);
     scene.light(WORKSPACE);
     let trials = trials(&mut rng, &bodies, per_object, 0);
-    let (point, point_events) =
-        run_trials(setup, "point_vs_line.toml", &scene, &bodies, &trials, &point_scan, MAP_EXTENT)?;
-    let (line, line_events) =
-        run_trials(setup, "point_vs_line.toml", &scene, &bodies, &trials, &line_scan, MAP_EXTENT)?;
+    // The objects are all under 4 cm: every photograph is focused on the table.
+    let focused_on_table = |scan| Photography { scan, map_extent: MAP_EXTENT, tall_above: NEVER_TALL };
+    let (point_scan, line_scan) = (focused_on_table(point_scan), focused_on_table(line_scan));
+    let (point, point_events) = run_trials(setup, "point_vs_line.toml", &scene, &bodies, &trials, &point_scan)?;
+    let (line, line_events) = run_trials(setup, "point_vs_line.toml", &scene, &bodies, &trials, &line_scan)?;
 
     let frames = |scan: &Scan| match scan {
         Scan::Point(n) => format!("{n} frames"),
@@ -65,8 +68,8 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
         "Fig. 5.6 (simulated): point scan ({}, camera still) vs line scan ({} over 28 cm), light overhead\n\
          object     | kind        | error point (mm) | error line (mm) | named point | named line | picks point | picks line\n\
          ---------- | ----------- | ---------------- | --------------- | ----------- | ---------- | ----------- | ----------\n",
-        frames(&point_scan),
-        frames(&line_scan)
+        frames(&point_scan.scan),
+        frames(&line_scan.scan)
     );
     let (mut clean_point, mut clean_line, mut picked_point, mut picked_line) = (0, 0, 0, 0);
     let mut clear = (vec![], vec![]);

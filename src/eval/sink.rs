@@ -5,7 +5,7 @@
 //! it, trial after trial.
 
 use super::harness::{turn_error_deg, Rng};
-use super::localize_pick::{mean_ci, run_trials, scene, trials, Body, Scan, WORKSPACE};
+use super::localize_pick::{mean_ci, run_trials, scene, trials, Body, Photography, Scan, NEVER_TALL, WORKSPACE};
 use super::{Figure, Outcome, Setup};
 
 const NAME: &str = "fork";
@@ -33,7 +33,8 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
     let [x, y] = WORKSPACE;
     scene.light(WORKSPACE).water([[x - SINK_HALF, x + SINK_HALF], [y - SINK_HALF, y + SINK_HALF]], WATER_DEPTH, RIPPLE);
     let trials = trials(&mut rng, &bodies, count, 0);
-    let (results, events) = run_trials(setup, "sink.toml", &scene, &bodies, &trials, &scan, FORK_MAP)?;
+    let photography = Photography { scan, map_extent: FORK_MAP, tall_above: NEVER_TALL };
+    let (results, events) = run_trials(setup, "sink.toml", &scene, &bodies, &trials, &photography)?;
 
     let errors: Vec<f64> = trials.iter().zip(&results).map(|(t, r)| r.error_mm(&t.target)).collect();
     let yaw: Vec<f64> = trials
