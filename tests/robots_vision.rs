@@ -197,3 +197,58 @@ fn running_water_glints_in_one_frame_and_a_spiral_of_frames_averages_the_glints_
     let (a, b) = (saturated(&one, 0..w, 0..h), saturated(&spiral, 0..w, 0..h));
     assert!(a > 0.02 && b < a / 2.0, "glints: one frame {a}, spiral {b}");
 }
+
+#[test]
+fn a_tall_object_is_modelled_and_found_on_ml_depth_photographs_and_a_low_one_is_not() {
+    // `localize_and_pick.back` measures each object's height when it captures its model; the
+    // 12 cm duplo is then photographed all in focus, and found where it stands although it is
+    // 3.5 cm from the first photograph's centre (in focus on the table, its top dragged the
+    // estimate about 1 cm towards that centre).
+    let d = scratch("tall_object");
+    let scene = d.join("tall.toml");
+    std::fs::write(
+        &scene,
+        r#"seed = 7
+table = { surface_z = -0.172, extent = [[-1.0, 1.5], [-1.5, 1.5]], texture = "magic_paper" }
+floor = { z = -0.9 }
+
+[[object]]
+name = "duploTall"
+shape = "box"
+size = [0.032, 0.032, 0.12]
+at = [0.1, 0.8, 0.0]
+look = "duploTall"
+
+[[object]]
+name = "clampS"
+shape = "box"
+size = [0.06, 0.025, 0.019]
+at = [0.24, 0.8, 0.0]
+look = "clampS"
+"#,
+    )
+    .expect("writes the scene");
+    let params = r#"( "duploTall" "clampS" ) "objectNames" store ( ( "duploTall" 0.625 0.275 0.4 ( ) ) ) "trials" store
+2 "scanTurns" store 0.02 "scanStep" store"#;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let o = Command::new(env!("CARGO_BIN_EXE_back"))
+        .args(["--robot", "baxter_left", "--scene"])
+        .arg(&scene)
+        .args(["--fast", "-e", params])
+        .arg(root.join("examples/localize_and_pick.back"))
+        .args(["-e", "' trialResults deref 0 get ' tallObjects deref", "--stack"])
+        .current_dir(&d)
+        .output()
+        .expect("back runs");
+    let out = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{out}{}", text(&o.stderr));
+    let lines: Vec<&str> = out.lines().rev().take(2).collect();
+    assert_eq!(lines[0], r#"( "duploTall" )"#, "only the duplo is tall:\n{out}");
+    let result: Vec<&str> = lines[1].trim_matches(|c| c == '(' || c == ')' || c == ' ').split_whitespace().collect();
+    assert_eq!(result[0], r#""duploTall""#, "{out}");
+    let (x, y): (f64, f64) = (result[1].parse().expect("x"), result[2].parse().expect("y"));
+    let error = 1e3 * (x - 0.625).hypot(y - 0.275);
+    assert!(error < 3.0, "found {error:.1} mm off:\n{out}");
+    assert_eq!(result[5], r#""duploTall""#, "classified: {out}");
+    assert_eq!(result[6], "1", "picked: {out}");
+}
