@@ -58,7 +58,7 @@ impl Sim {
             vm.set_output(Box::new(std::io::sink()));
         }
         let mut sim = Sim { session };
-        sim.settle(5.0)?;
+        sim.settle(5.0, &mut |_| {})?;
         Ok(sim)
     }
 
@@ -70,17 +70,35 @@ impl Sim {
     /// Runs `text` (named `source`) on machine `i` until every machine is idle, at most
     /// `max_time` s of wall time; the first error any machine reported is the `Err`.
     pub fn run(&mut self, i: usize, source: &str, text: &str, max_time: f64) -> Result<(), String> {
+        self.run_watched(i, source, text, max_time, &mut |_| {})
+    }
+
+    /// [`Sim::run`], calling `watch` with the simulator about once a second while it runs (to
+    /// read a progress variable).
+    pub fn run_watched(
+        &mut self,
+        i: usize,
+        source: &str,
+        text: &str,
+        max_time: f64,
+        watch: &mut dyn FnMut(&Sim),
+    ) -> Result<(), String> {
         self.session.submit(i, source, text).map_err(|e| back_lang::Error::from(e).render())?;
-        self.settle(max_time)
+        self.settle(max_time, watch)
     }
 
     /// Lockstep until every machine is idle. While a vision job runs the clock holds still: the
     /// machine waiting for it polls in sim time, and stepping the world through the wait would
     /// race the clock ahead and spend a core on steps nobody needs.
-    fn settle(&mut self, max_time: f64) -> Result<(), String> {
+    fn settle(&mut self, max_time: f64, watch: &mut dyn FnMut(&Sim)) -> Result<(), String> {
         let started = std::time::Instant::now();
+        let mut watched = started;
         let vision = crate::machine::vision();
         loop {
+            if watched.elapsed().as_secs_f64() >= 1.0 {
+                watch(self);
+                watched = std::time::Instant::now();
+            }
             if vision.busy() {
                 std::thread::sleep(std::time::Duration::from_millis(1));
             } else if let Some(e) = self.session.run_stepped(0.02).into_iter().next() {

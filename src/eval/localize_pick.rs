@@ -253,10 +253,12 @@ const TALL_ABOVE: f64 = 0.06;
 /// (the depth sweep reads a glass puck's highlights, mirrored from the light 1.2 m up, as tall).
 pub const NEVER_TALL: f64 = 1.0;
 
-/// Runs `examples/localize_and_pick.back` on `scene` (written as `file`) with these objects and
-/// trials and the scan: each trial's result and the picks the simulator saw.
+/// Runs `examples/localize_and_pick.back` for `program` on `scene` (written as `file`) with these
+/// objects and trials and the scan: each trial's result and the picks the simulator saw.
+#[allow(clippy::too_many_arguments)]
 pub fn run_trials(
     setup: &Setup,
+    program: &str,
     file: &str,
     scene: &TableScene,
     bodies: &[&Body],
@@ -285,7 +287,19 @@ pub fn run_trials(
         WORKSPACE[0], WORKSPACE[1]
     );
     sim.run(m, "<eval>", &params, 5.0)?;
-    sim.run(m, "examples/localize_and_pick.back", PROGRAM, 7200.0)?;
+    let total = trials.len() as u64;
+    let mut told = 0;
+    let mut watch = |sim: &Sim| {
+        if let Some(done) = sim.var(m, "trialsDone").ok().and_then(|v| v.as_f64()).map(|d| d as u64) {
+            if done != told {
+                told = done;
+                setup.tell_progress(program, done, total);
+            }
+        }
+    };
+    // A trial takes seconds to a minute of wall time, on a machine shared with other work.
+    let limit = 600.0 + 120.0 * total as f64;
+    sim.run_watched(m, "examples/localize_and_pick.back", PROGRAM, limit, &mut watch)?;
     let results = parse_results(&sim.var(m, "trialResults")?).ok_or("`trialResults` is not a list of results")?;
     if results.len() != trials.len() {
         return Err(format!("{} results for {} trials", results.len(), trials.len()));
@@ -311,7 +325,7 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
     let scene = scene(&mut rng, &bodies);
     let trials = trials(&mut rng, &bodies, plain, cluttered);
     let photography = Photography { scan, map_extent: MAP_EXTENT, tall_above: TALL_ABOVE };
-    let (results, picked_events) = run_trials(setup, "table_5_1.toml", &scene, &bodies, &trials, &photography)?;
+    let (results, picked_events) = run_trials(setup, NAME, "table_5_1.toml", &scene, &bodies, &trials, &photography)?;
 
     let mut report = String::from(
         "Table 5.1 (simulated): localization by synthetic photography and servoing, and picking\n\

@@ -20,7 +20,6 @@ use std::path::PathBuf;
 pub const USAGE: &str = "usage: back eval [--quick] [--seed N] [--out DIR] [--only NAME,…]";
 
 /// What every program is run with.
-#[derive(Clone, Debug)]
 pub struct Setup {
     /// The short version (fewer points, frames and trials) that the README's first command runs.
     pub quick: bool,
@@ -28,6 +27,22 @@ pub struct Setup {
     pub seed: u64,
     /// Where the PNGs, scenes and streams go (the working directory while the programs run).
     pub out: PathBuf,
+    /// The run's progress bar (over programs).
+    bar: back_vision::progress_bar::Bar,
+    started: std::time::Instant,
+}
+
+impl Setup {
+    /// Says how far a long program is: on the bar when it shows, else a line on stderr at every
+    /// tenth (a full Table 5.1 run takes an hour or more).
+    pub fn tell_progress(&self, program: &str, done: u64, total: u64) {
+        let what = format!("{program}: trial {done} of {total}");
+        if self.bar.shown() {
+            self.bar.say(&what);
+        } else if at_a_tenth(done, total) {
+            eprintln!("back eval: {what} ({:.0} s)", self.started.elapsed().as_secs_f64());
+        }
+    }
 }
 
 /// What one program measured: its rows, and a report of its own (Table 5.1) when it has one.
@@ -40,6 +55,11 @@ impl From<Vec<Figure>> for Outcome {
     fn from(figures: Vec<Figure>) -> Outcome {
         Outcome { figures, report: None }
     }
+}
+
+/// Whether `done` of `total` (20 or more) steps just passed a tenth of the way.
+fn at_a_tenth(done: u64, total: u64) -> bool {
+    total >= 20 && done > 0 && done * 10 / total > (done - 1) * 10 / total
 }
 
 /// One program of the evaluation: its `.back` file runs on the simulator and `run` measures
@@ -117,15 +137,22 @@ pub fn main(args: &[String]) -> i32 {
         eprintln!("back eval: cannot enter {}: {e}", out.display());
         return 2;
     }
-    let setup = Setup { quick: flags.quick, seed: flags.seed, out };
+    let setup = Setup {
+        quick: flags.quick,
+        seed: flags.seed,
+        out,
+        bar: back_vision::progress_bar::Bar::new(0, "programs"),
+        started: std::time::Instant::now(),
+    };
     let chosen: Vec<&Program> =
         PROGRAMS.iter().filter(|p| flags.only.is_empty() || flags.only.iter().any(|n| n == p.name)).collect();
-    let bar = back_vision::progress_bar::Bar::new(0, "programs");
+    let bar = &setup.bar;
     bar.start("back eval", chosen.len() as u64);
     let mut all = vec![];
     let mut reports = vec![];
     for p in chosen {
         let started = std::time::Instant::now();
+        bar.say(p.name);
         let outcome = (p.run)(&setup);
         eprintln!("back eval: {} took {:.1} s", p.name, started.elapsed().as_secs_f64());
         all.extend(outcome.figures);
@@ -148,6 +175,14 @@ mod tests {
 
     fn args(s: &str) -> Vec<String> {
         s.split_whitespace().map(String::from).collect()
+    }
+
+    #[test]
+    fn a_long_program_tells_its_progress_at_every_tenth_and_a_short_one_not_at_all() {
+        let told: Vec<u64> = (0..=300).filter(|&k| at_a_tenth(k, 300)).collect();
+        assert_eq!(told, (1..=10).map(|t| 30 * t).collect::<Vec<_>>());
+        assert_eq!((0..=50).filter(|&k| at_a_tenth(k, 50)).count(), 10);
+        assert!(!(0..=6).any(|k| at_a_tenth(k, 6)));
     }
 
     #[test]

@@ -55,8 +55,10 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
     // The objects are all under 4 cm: every photograph is focused on the table.
     let focused_on_table = |scan| Photography { scan, map_extent: MAP_EXTENT, tall_above: NEVER_TALL };
     let (point_scan, line_scan) = (focused_on_table(point_scan), focused_on_table(line_scan));
-    let (point, point_events) = run_trials(setup, "point_vs_line.toml", &scene, &bodies, &trials, &point_scan)?;
-    let (line, line_events) = run_trials(setup, "point_vs_line.toml", &scene, &bodies, &trials, &line_scan)?;
+    let (point, point_events) =
+        run_trials(setup, "point-vs-line, point scan", "point_vs_line.toml", &scene, &bodies, &trials, &point_scan)?;
+    let (line, line_events) =
+        run_trials(setup, "point-vs-line, line scan", "point_vs_line.toml", &scene, &bodies, &trials, &line_scan)?;
 
     let frames = |scan: &Scan| match scan {
         Scan::Point(n) => format!("{n} frames"),

@@ -34,7 +34,7 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
     scene.light(WORKSPACE).water([[x - SINK_HALF, x + SINK_HALF], [y - SINK_HALF, y + SINK_HALF]], WATER_DEPTH, RIPPLE);
     let trials = trials(&mut rng, &bodies, count, 0);
     let photography = Photography { scan, map_extent: FORK_MAP, tall_above: NEVER_TALL };
-    let (results, events) = run_trials(setup, "sink.toml", &scene, &bodies, &trials, &photography)?;
+    let (results, events) = run_trials(setup, NAME, "sink.toml", &scene, &bodies, &trials, &photography)?;
 
     let errors: Vec<f64> = trials.iter().zip(&results).map(|(t, r)| r.error_mm(&t.target)).collect();
     let yaw: Vec<f64> = trials

@@ -29,6 +29,22 @@ impl Bar {
     }
 }
 
+impl Bar {
+    /// Whether the bar is on the terminal (started, and stderr is one).
+    pub fn shown(&self) -> bool {
+        self.bar.lock().is_ok_and(|b| b.is_some())
+    }
+
+    /// Replaces the bar's message (what is going on inside the current step).
+    pub fn say(&self, message: &str) {
+        if let Ok(b) = self.bar.lock() {
+            if let Some(bar) = b.as_ref() {
+                bar.set_message(message.to_string());
+            }
+        }
+    }
+}
+
 impl crate::Progress for Bar {
     fn start(&self, label: &str, total: u64) {
         if total <= self.show_above || !std::io::stderr().is_terminal() {
