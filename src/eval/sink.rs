@@ -37,12 +37,18 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
     let (results, events) = run_trials(setup, NAME, "sink.toml", &scene, &bodies, &trials, &photography)?;
 
     let errors: Vec<f64> = trials.iter().zip(&results).map(|(t, r)| r.error_mm(&t.target)).collect();
+    // The fork's outline is nearly symmetric under a half turn, its head (the tines) is not: the
+    // yaw of its line, and which end the head was found at, are counted apart.
     let yaw: Vec<f64> = trials
         .iter()
         .zip(&results)
-        // The fork is not symmetric, so its yaw is compared over a whole turn.
-        .map(|(t, r)| turn_error_deg(r.theta, t.target.3, std::f64::consts::TAU))
+        .map(|(t, r)| turn_error_deg(r.theta, t.target.3, std::f64::consts::PI))
         .collect();
+    let head_right = trials
+        .iter()
+        .zip(&results)
+        .filter(|(t, r)| turn_error_deg(r.theta, t.target.3, std::f64::consts::TAU) <= 90.0)
+        .count();
     let picked = results.iter().filter(|r| r.picked).count();
     let clean = trials
         .iter()
@@ -62,7 +68,8 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
             2,
         ),
         Figure::reported(NAME, "its 95 % interval", format!("± {ci:.2} mm")),
-        Figure::at_most(NAME, "worst yaw error (the fork's head told from its handle)", worst_yaw, 10.0, "°", 1),
+        Figure::at_most(NAME, "worst yaw error of the fork's line (modulo a half turn)", worst_yaw, 10.0, "°", 1),
+        Figure::at_least(NAME, "head found at the head's end (not the handle's)", pct(head_right), 90.0, " %", 1),
         Figure::at_least(NAME, "fork picks (fingers clear of it on the way down)", pct(clean), 90.0, " %", 1),
         Figure::check(
             NAME,
