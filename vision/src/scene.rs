@@ -53,29 +53,36 @@ fn normal_of(h: u64) -> f64 {
     (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
 }
 
-/// Two independent standard normals of a hash by the polar form of Box–Muller (Marsaglia): points
-/// of the square [−1, 1]² are drawn from the hash until one falls inside the unit circle, so no
-/// sine or cosine is needed (the sensor noise of every pixel of every frame is drawn this way).
-fn normal_pair_of(h: u64) -> [f64; 2] {
-    for k in 0..64 {
-        let x = 2.0 * to_unit(mix(h, 2 * k + 1)) - 1.0;
-        let y = 2.0 * to_unit(mix(h, 2 * k + 2)) - 1.0;
-        let s = x * x + y * y;
-        if s > 0.0 && s < 1.0 {
-            let f = (-2.0 * s.ln() / s).sqrt();
-            return [x * f, y * f];
-        }
-    }
-    // 64 points all outside the circle: probability (1 − π/4)⁶⁴, about 10⁻⁴³.
-    [0.0, 0.0]
+/// 2¹⁶ standard normals by Box–Muller, made once from the hash and scaled to mean 0 and
+/// variance 1 exactly; the sensor noise picks them by its hash's bits. A pixel's noise is
+/// rounded into 8 bits, so 65 536 values are far finer than it can show, and drawing three of them
+/// costs one hash instead of three logarithms and cosines (the renderer's costliest part was
+/// the noise of every pixel of every frame).
+fn normals() -> &'static [f32] {
+    static NORMALS: std::sync::OnceLock<Vec<f32>> = std::sync::OnceLock::new();
+    NORMALS.get_or_init(|| {
+        let pairs = 1u64 << 15;
+        let raw: Vec<f64> = (0..pairs)
+            .flat_map(|i| {
+                let h = hash(&[tag::SENSOR_NOISE, i]);
+                let r = (-2.0 * to_unit(mix(h, 1)).max(1e-300).ln()).sqrt();
+                let (s, c) = (TAU * to_unit(mix(h, 2))).sin_cos();
+                [r * c, r * s]
+            })
+            .collect();
+        let n = raw.len() as f64;
+        let mean = raw.iter().sum::<f64>() / n;
+        let sd = (raw.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n).sqrt();
+        raw.iter().map(|x| ((x - mean) / sd) as f32).collect()
+    })
 }
 
-/// A pixel's sensor noise, σ = 2 per channel: red and green from one polar pair, blue from a
-/// second.
+/// A pixel's sensor noise, σ = 2 per channel: three normals picked by 16 bits each of the
+/// pixel's hash.
 fn sensor_noise(pixel: u64) -> [f64; 3] {
-    let [r, g] = normal_pair_of(hash_on(pixel, &[0]));
-    let [b, _] = normal_pair_of(hash_on(pixel, &[2]));
-    [2.0 * r, 2.0 * g, 2.0 * b]
+    let table = normals();
+    let pick = |shift: u32| 2.0 * f64::from(table[((pixel >> shift) & 0xFFFF) as usize]);
+    [pick(0), pick(16), pick(32)]
 }
 
 /// Purpose tags, so that no two uses share a stream of numbers.
@@ -173,7 +180,31 @@ const TEXTURE_SEED: u64 = 0x7E57;
 /// small argument (libm's fast path, and no rounding of a phase of hundreds of radians).
 fn wave(u: f64, lambda: f64, psi: f64) -> f64 {
     let cycles = u / lambda;
-    (TAU * (cycles - cycles.round()) + psi).sin()
+    sin_near_zero(TAU * (cycles - cycles.round()) + psi)
+}
+
+/// sin x for x within a few turns of 0 by its Taylor series on [−π/2, π/2] (to x²¹: under 10⁻¹⁵ off), after
+/// folding x there: three of them for every sample of the table, where libm's sine with its
+/// rounding-mode guard was a fifth of the renderer's time.
+fn sin_near_zero(x: f64) -> f64 {
+    use std::f64::consts::{FRAC_PI_2, PI};
+    // Into [−π, π], then onto [−π/2, π/2] by sin(π − x) = sin x.
+    let x = x - TAU * (x / TAU).round();
+    let x = if x > FRAC_PI_2 {
+        PI - x
+    } else if x < -FRAC_PI_2 {
+        -PI - x
+    } else {
+        x
+    };
+    let x2 = x * x;
+    // Horner over the odd terms: x (1 − x²/(2·3) (1 − x²/(4·5) (1 − …))).
+    let mut sum = 1.0;
+    for k in (1..=10).rev() {
+        let (a, b) = (f64::from(2 * k), f64::from(2 * k + 1));
+        sum = 1.0 - x2 / (a * b) * sum;
+    }
+    x * sum
 }
 
 fn magic_paper(x: f64, y: f64) -> [f64; 3] {
@@ -1741,6 +1772,16 @@ mod tests {
         let kept = scene(all.into_iter().filter(|o| o.kind.name != "mustard" && o.kind.name != "padlock").collect());
         assert_eq!(pixels(&full), pixels(&kept));
         assert_ne!(pixels(&full), pixels(&scene(near)), "the bananas at the edges are in view");
+    }
+
+    #[test]
+    fn the_table_sine_is_libms_to_the_last_digits() {
+        let worst = (-3000..=3000)
+            .map(|k| f64::from(k) * 0.00314159 + 0.37)
+            .map(|x| (sin_near_zero(x) - x.sin()).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 2e-15, "{worst}");
+        assert_eq!(sin_near_zero(0.0), 0.0);
     }
 
     #[test]
