@@ -39,11 +39,8 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
     let errors: Vec<f64> = trials.iter().zip(&results).map(|(t, r)| r.error_mm(&t.target)).collect();
     // The fork's outline is nearly symmetric under a half turn, its head (the tines) is not: the
     // yaw of its line, and which end the head was found at, are counted apart.
-    let yaw: Vec<f64> = trials
-        .iter()
-        .zip(&results)
-        .map(|(t, r)| turn_error_deg(r.theta, t.target.3, std::f64::consts::PI))
-        .collect();
+    let yaw: Vec<f64> =
+        trials.iter().zip(&results).map(|(t, r)| turn_error_deg(r.theta, t.target.3, std::f64::consts::PI)).collect();
     let head_right = trials
         .iter()
         .zip(&results)
