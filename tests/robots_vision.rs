@@ -206,26 +206,17 @@ fn a_tall_object_is_modelled_and_found_on_ml_depth_photographs_and_a_low_one_is_
     // estimate about 1 cm towards that centre).
     let d = scratch("tall_object");
     let scene = d.join("tall.toml");
+    let parked = |name: &str, size: &str, x: f64| {
+        format!("\n[[object]]\nname = \"{name}\"\nshape = \"box\"\nsize = {size}\nat = [{x}, 0.8, 0.0]\nlook = \"{name}\"\n")
+    };
     std::fs::write(
         &scene,
-        r#"seed = 7
-table = { surface_z = -0.172, extent = [[-1.0, 1.5], [-1.5, 1.5]], texture = "magic_paper" }
-floor = { z = -0.9 }
-
-[[object]]
-name = "duploTall"
-shape = "box"
-size = [0.032, 0.032, 0.12]
-at = [0.1, 0.8, 0.0]
-look = "duploTall"
-
-[[object]]
-name = "clampS"
-shape = "box"
-size = [0.06, 0.025, 0.019]
-at = [0.24, 0.8, 0.0]
-look = "clampS"
-"#,
+        format!(
+            "seed = 7\ntable = {{ surface_z = -0.172, extent = [[-1.0, 1.5], [-1.5, 1.5]], texture = \"magic_paper\" }}\n\
+             floor = {{ z = -0.9 }}\n{}{}",
+            parked("duploTall", "[0.032, 0.032, 0.12]", 0.1),
+            parked("clampS", "[0.06, 0.025, 0.019]", 0.24)
+        ),
     )
     .expect("writes the scene");
     let params = r#"( "duploTall" "clampS" ) "objectNames" store ( ( "duploTall" 0.625 0.275 0.4 ( ) ) ) "trials" store
