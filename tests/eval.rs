@@ -99,6 +99,17 @@ fn every_program_runs_and_meets_its_targets_at_two_seeds() {
             let img = image::open(dir.join(png)).unwrap_or_else(|e| panic!("{png}: {e}"));
             assert!(img.width() > 50 && img.height() > 50, "{png}");
         }
+        // Every picking trial is kept, one row each after the header.
+        for (record, rows) in [
+            ("trials-table-5.1.csv", 6),
+            ("trials-point-vs-line--point-scan.csv", 2),
+            ("trials-point-vs-line--line-scan.csv", 2),
+            ("trials-fork.csv", 1),
+        ] {
+            let csv = std::fs::read_to_string(dir.join(record)).unwrap_or_else(|e| panic!("{record}: {e}"));
+            assert_eq!(csv.lines().count(), rows + 1, "{record}:\n{csv}");
+            assert!(csv.starts_with("object,others,true_x"), "{record}");
+        }
         // The scenes the programs ran on are written next to their images.
         for scene in [
             "raster.toml",

@@ -305,7 +305,46 @@ pub fn run_trials(
         return Err(format!("{} results for {} trials", results.len(), trials.len()));
     }
     let picked_events = sim.world()?.events.iter().filter(|e| matches!(e, SimEvent::Picked { .. })).count();
+    write_trial_record(setup, program, bodies, trials, &results)?;
     Ok((results, picked_events))
+}
+
+/// `trials-PROGRAM.csv` in the output folder: every trial's truth, what the program found and
+/// did, and its errors, so that a long run's outliers can be looked at without running it again.
+fn write_trial_record(
+    setup: &Setup,
+    program: &str,
+    bodies: &[&Body],
+    trials: &[Trial],
+    results: &[Result5],
+) -> Result<(), String> {
+    let mut csv = String::from(
+        "object,others,true_x,true_y,true_theta,found_x,found_y,found_theta,error_mm,yaw_error_deg,classified,picked\n",
+    );
+    for (t, r) in trials.iter().zip(results) {
+        // A cylinder's yaw means nothing; an outline's counts modulo its symmetry.
+        let yaw = bodies
+            .iter()
+            .find(|b| b.name == t.target.0 && !b.cylinder)
+            .map_or(String::new(), |b| format!("{:.1}", turn_error_deg(r.theta, t.target.3, b.symmetry())));
+        csv.push_str(&format!(
+            "{},{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.2},{yaw},{},{}\n",
+            t.target.0,
+            t.clutter.len(),
+            t.target.1,
+            t.target.2,
+            t.target.3,
+            r.x,
+            r.y,
+            r.theta,
+            r.error_mm(&t.target),
+            r.classified,
+            u8::from(r.picked)
+        ));
+    }
+    let name: String = program.chars().map(|c| if c.is_ascii_alphanumeric() || c == '.' { c } else { '-' }).collect();
+    let path = setup.out.join(format!("trials-{name}.csv"));
+    std::fs::write(&path, csv).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
 /// Where the trials happen.
