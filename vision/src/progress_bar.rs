@@ -27,9 +27,7 @@ impl Bar {
     pub fn new(show_above: u64, unit: &'static str) -> Bar {
         Bar { bar: Mutex::new(None), show_above, unit }
     }
-}
 
-impl Bar {
     /// Whether the bar is on the terminal (started, and stderr is one).
     pub fn shown(&self) -> bool {
         self.bar.lock().is_ok_and(|b| b.is_some())

@@ -7,7 +7,7 @@ use crate::camera::{CameraModel, Iso3, RayGeometry};
 use crate::error::{Result, VisionError};
 use crate::grid::GridSpec;
 use crate::stream::{interpolate_pose, Frame, Mask, Stream};
-use nalgebra::{Point3, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
 use rayon::prelude::*;
 use std::f64::consts::{PI, TAU};
 
@@ -448,8 +448,8 @@ impl Placed {
     /// D = A·(â, b̂, 1) with â in `a` and b̂ in `b`, so in the coordinates q = A⁻¹(p − origin)
     /// they fill the pyramid q.z > 0, a₀ ≤ q.x/q.z ≤ a₁, b₀ ≤ q.y/q.z ≤ b₁. A box around the
     /// object all of whose corners lie outside one face of the pyramid lies outside it.
-    fn may_be_seen(&self, rays: &RayGeometry, a: [f64; 2], b: [f64; 2]) -> bool {
-        let Some(inverse) = rays.a.try_inverse() else { return true };
+    /// `inverse` is A⁻¹.
+    fn may_be_seen(&self, rays: &RayGeometry, inverse: &Matrix3<f64>, a: [f64; 2], b: [f64; 2]) -> bool {
         let r = self.kind.shape.bound() * (1.0 + 1e-6) + 1e-6;
         let (z0, z1) = (-1e-6, self.kind.height * (1.0 + 1e-6) + 1e-6);
         let corners: Vec<Vector3<f64>> = [(-r, -r, z0), (r, -r, z0), (-r, r, z0), (r, r, z0)]
@@ -1232,7 +1232,9 @@ impl SceneSpec {
             v.iter().flatten().fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], &x| [lo.min(x), hi.max(x)])
         };
         let (a, b) = (range(ahat), range(bhat));
-        let objects: Vec<Placed> = self.objects.iter().filter(|o| o.may_be_seen(rays, a, b)).cloned().collect();
+        let inverse = rays.a.try_inverse()?;
+        let objects: Vec<Placed> =
+            self.objects.iter().filter(|o| o.may_be_seen(rays, &inverse, a, b)).cloned().collect();
         (objects.len() < self.objects.len()).then(|| SceneSpec {
             table: self.table.clone(),
             objects,
