@@ -198,6 +198,20 @@ fn running_water_glints_in_one_frame_and_a_spiral_of_frames_averages_the_glints_
     assert!(a > 0.02 && b < a / 2.0, "glints: one frame {a}, spiral {b}");
 }
 
+/// A scene file of Baxter's textured table with these boxes (name, size, x, look) parked at
+/// y 0.8, away from the workspace.
+fn write_parked_scene(path: &std::path::Path, seed: u64, boxes: &[(&str, &str, f64, &str)]) {
+    let objects: String = boxes
+        .iter()
+        .map(|(name, size, x, look)| {
+            format!("\n[[object]]\nname = \"{name}\"\nshape = \"box\"\nsize = {size}\nat = [{x}, 0.8, 0.0]\nlook = \"{look}\"\n")
+        })
+        .collect();
+    let table = "table = { surface_z = -0.172, extent = [[-1.0, 1.5], [-1.5, 1.5]], texture = \"magic_paper\" }";
+    std::fs::write(path, format!("seed = {seed}\n{table}\nfloor = {{ z = -0.9 }}\n{objects}"))
+        .expect("writes the scene");
+}
+
 #[test]
 fn a_tall_object_is_modelled_and_found_on_ml_depth_photographs_and_a_low_one_is_not() {
     // `localize_and_pick.back` measures each object's height when it captures its model; the
@@ -206,19 +220,11 @@ fn a_tall_object_is_modelled_and_found_on_ml_depth_photographs_and_a_low_one_is_
     // estimate about 1 cm towards that centre).
     let d = scratch("tall_object");
     let scene = d.join("tall.toml");
-    let parked = |name: &str, size: &str, x: f64| {
-        format!("\n[[object]]\nname = \"{name}\"\nshape = \"box\"\nsize = {size}\nat = [{x}, 0.8, 0.0]\nlook = \"{name}\"\n")
-    };
-    std::fs::write(
+    write_parked_scene(
         &scene,
-        format!(
-            "seed = 7\ntable = {{ surface_z = -0.172, extent = [[-1.0, 1.5], [-1.5, 1.5]], texture = \"magic_paper\" }}\n\
-             floor = {{ z = -0.9 }}\n{}{}",
-            parked("duploTall", "[0.032, 0.032, 0.12]", 0.1),
-            parked("clampS", "[0.06, 0.025, 0.019]", 0.24)
-        ),
-    )
-    .expect("writes the scene");
+        7,
+        &[("duploTall", "[0.032, 0.032, 0.12]", 0.1, "duploTall"), ("clampS", "[0.06, 0.025, 0.019]", 0.24, "clampS")],
+    );
     let params = r#"( "duploTall" "clampS" ) "objectNames" store ( ( "duploTall" 0.625 0.275 0.4 ( ) ) ) "trials" store
 2 "scanTurns" store 0.02 "scanStep" store"#;
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -242,4 +248,39 @@ fn a_tall_object_is_modelled_and_found_on_ml_depth_photographs_and_a_low_one_is_
     assert!(error < 3.0, "found {error:.1} mm off:\n{out}");
     assert_eq!(result[5], r#""duploTall""#, "classified: {out}");
     assert_eq!(result[6], "1", "picked: {out}");
+}
+
+#[test]
+fn greedy_inference_finds_two_copies_of_an_object_apart_and_the_distinct_kind_only_one() {
+    // Two clamps that look alike, one model: `lf.inferScene` places it on each (a cell one
+    // placed clamp explains is out of the next search, so the second is not put on the first),
+    // `lf.inferDistinctObjects` places it once.
+    let d = scratch("distinct_objects");
+    let scene = d.join("two_clamps.toml");
+    let clamp = "[0.06, 0.025, 0.019]";
+    write_parked_scene(&scene, 3, &[("clampA", clamp, 0.1, "clampS"), ("clampB", clamp, 0.3, "clampS")]);
+    let program = r#""baxter_left_camera" lf.setCamera 0 currentTableZ - lf.setTableZ tableInit
+( "sy" store "sx" store 0.002 0.16 0.16 sx sy lf.setGrid clearStreamBuffers sx sy cameraOver 0.02 setGridSize
+  activateSensorStreaming 2 squareSpiral deactivateSensorStreaming 0 lf.render ) "( x y -- )" "photo" define
+0.6 0.3 photo sceneSetBackgroundFromObserved
+0.6 0.3 0 "clampA" simPlaceObject 0.6 0.3 photo tableUpdateMaps "clamp" lf.captureModel
+0.6 0.265 0 "clampA" simPlaceObject 0.6 0.335 0.5 "clampB" simPlaceObject 0.6 0.3 photo tableUpdateMaps
+2 lf.inferScene 0 scenePushSceneObjectPose eePosePY 1 scenePushSceneObjectPose eePosePY
+sceneClearPredictedObjects tableUpdateMaps 2 lf.inferDistinctObjects"#;
+    let o = Command::new(env!("CARGO_BIN_EXE_back"))
+        .args(["--robot", "baxter_left", "--scene"])
+        .arg(&scene)
+        .args(["--fast", "-e", program, "--stack"])
+        .current_dir(&d)
+        .output()
+        .expect("back runs");
+    let out = text(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{out}{}", text(&o.stderr));
+    let st: Vec<&str> = out.lines().collect();
+    assert_eq!(st.len(), 4, "the stack, one value a line: {out}");
+    assert_eq!(st[0], "2", "both clamps: {out}");
+    let mut ys: Vec<f64> = st[1..3].iter().map(|v| v.parse().expect("a y")).collect();
+    ys.sort_by(f64::total_cmp);
+    assert!((ys[0] - 0.265).abs() < 0.005 && (ys[1] - 0.335).abs() < 0.005, "one on each: {out}");
+    assert_eq!(st[3], "1", "distinct: the model once: {out}");
 }

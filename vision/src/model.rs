@@ -572,35 +572,73 @@ pub struct PlacedModel {
     pub pose: Located,
 }
 
-/// Paints the placed models over `base` (§11.5), the first found on top.
-pub fn compose(base: &StatsMap, models: &[ObjectModel], placed: &[PlacedModel], settings: &ModelSettings) -> StatsMap {
-    let mut out = base.clone();
-    let g = &base.grid;
-    let (xc, yc) = g.centre_cell();
-    for p in placed.iter().rev() {
-        let Some(m) = models.get(p.model) else { continue };
-        let r = reach(m);
-        let (ci, cj) = ((p.pose.x / g.cell + xc).round() as i64, (p.pose.y / g.cell + yc).round() as i64);
-        for j in (cj - r).max(0)..=(cj + r).min(g.ny as i64 - 1) {
-            for i in (ci - r).max(0)..=(ci + r).min(g.nx as i64 - 1) {
-                let (px, py) = g.cell_centre(i as u32, j as u32);
-                let (qx, qy) = to_model(px, py, p.pose.x, p.pose.y, p.pose.theta);
-                if support_at(m, qx, qy) <= settings.support_threshold {
-                    continue;
-                }
-                if let Some((cell, _)) = sample(m, qx, qy, 1) {
-                    let k = (i + g.nx as i64 * j) as usize;
-                    out.cells[k] = cell;
-                    if let (Some(layer), Some(mh)) = (out.height.as_mut(), m.map.height.as_ref()) {
-                        if let Some(nb) = neighbours(m, qx, qy) {
-                            layer[k] = nb.iter().map(|(kk, w)| w * f64::from(mh[*kk])).sum::<f64>() as f32;
-                        }
-                    }
-                }
+/// Calls `paint(k, qx, qy)` for every cell k of `grid` that model `m` placed at `pose` covers
+/// (§11.5: the rotated model's support density over τ_s there), with the cell's model-frame
+/// position.
+fn for_each_covered(
+    grid: &GridSpec,
+    m: &ObjectModel,
+    pose: &Located,
+    settings: &ModelSettings,
+    mut paint: impl FnMut(usize, f64, f64),
+) {
+    let (xc, yc) = grid.centre_cell();
+    let r = reach(m);
+    let (ci, cj) = ((pose.x / grid.cell + xc).round() as i64, (pose.y / grid.cell + yc).round() as i64);
+    for j in (cj - r).max(0)..=(cj + r).min(grid.ny as i64 - 1) {
+        for i in (ci - r).max(0)..=(ci + r).min(grid.nx as i64 - 1) {
+            let (px, py) = grid.cell_centre(i as u32, j as u32);
+            let (qx, qy) = to_model(px, py, pose.x, pose.y, pose.theta);
+            if support_at(m, qx, qy) > settings.support_threshold {
+                paint((i + grid.nx as i64 * j) as usize, qx, qy);
             }
         }
     }
+}
+
+/// Paints the placed models over `base` (§11.5), the first found on top.
+pub fn compose(base: &StatsMap, models: &[ObjectModel], placed: &[PlacedModel], settings: &ModelSettings) -> StatsMap {
+    let mut out = base.clone();
+    for p in placed.iter().rev() {
+        let Some(m) = models.get(p.model) else { continue };
+        for_each_covered(&base.grid, m, &p.pose, settings, |k, qx, qy| {
+            if let Some((cell, _)) = sample(m, qx, qy, 1) {
+                out.cells[k] = cell;
+                if let (Some(layer), Some(mh)) = (out.height.as_mut(), m.map.height.as_ref()) {
+                    if let Some(nb) = neighbours(m, qx, qy) {
+                        layer[k] = nb.iter().map(|(kk, w)| w * f64::from(mh[*kk])).sum::<f64>() as f32;
+                    }
+                }
+            }
+        });
+    }
     out
+}
+
+/// The scene as greedy inference searches it once objects are placed: the cells a placed
+/// object covers are left out (observed n = 0, so uncovered in every score, and density 0, so
+/// no candidate is drawn from them). Objects are opaque and do not pass through each other, so
+/// a cell one object explains is not evidence for another; without this the same object is
+/// found again on top of itself wherever its model's floored variances fit the observation a
+/// little better than the regularised variances of the painted prediction (a tall object on
+/// depth photographs was placed three times in the same spot and its neighbours never).
+pub fn without_placed(
+    observed: &mut StatsMap,
+    density: &mut [f64],
+    models: &[ObjectModel],
+    placed: &[PlacedModel],
+    settings: &ModelSettings,
+) {
+    let grid = observed.grid.clone();
+    for p in placed {
+        let Some(m) = models.get(p.model) else { continue };
+        for_each_covered(&grid, m, &p.pose, settings, |k, _, _| {
+            observed.cells[k].n = 0;
+            if let Some(d) = density.get_mut(k) {
+                *d = 0.0;
+            }
+        });
+    }
 }
 
 #[cfg(test)]
@@ -665,6 +703,56 @@ mod tests {
             }
         }
         assert_eq!(score(&model, &observed, &predicted, [0.0; 3], &settings, &change), f64::NEG_INFINITY);
+    }
+
+    #[test]
+    fn a_placed_object_takes_its_cells_out_of_the_next_search() {
+        // Two equal bright squares on a dark table: the first search finds one; with it placed,
+        // the search finds the other and cannot put a second copy on the first.
+        let anchor = GridSpec::default_at(0.0).anchor;
+        let cell = |mean: f64| CellStats { n: 50, mean: [mean; 3], var: [10.0; 3], raw_var: [10.0; 3] };
+        let crop = GridSpec::new(0.002, 7, 7, anchor, 1, u64::MAX).unwrap();
+        let model = ObjectModel {
+            name: "square".into(),
+            map: StatsMap { grid: crop, cells: vec![cell(200.0); 49], height: None },
+            density: vec![1.0; 49],
+            capture_pose: [0.0; 3],
+        };
+        let grid = GridSpec::new(0.002, 41, 21, anchor, 1, u64::MAX).unwrap();
+        let predicted = StatsMap { grid: grid.clone(), cells: vec![cell(60.0); grid.cells()], height: None };
+        let mut observed = predicted.clone();
+        let mut density = vec![0.0; grid.cells()];
+        for j in 0..grid.ny {
+            for i in 0..grid.nx {
+                let (x, y) = grid.cell_centre(i, j);
+                if y.abs() < 0.007 && ((x + 0.02).abs() < 0.007 || (x - 0.02).abs() < 0.007) {
+                    observed.cells[grid.index(i, j)] = cell(200.0);
+                    density[grid.index(i, j)] = 1.0;
+                }
+            }
+        }
+        let (settings, change) =
+            (ModelSettings { orientations: 4, ..ModelSettings::default() }, DiscrepancySettings::default());
+        let first = localize(&model, &observed, &predicted, &density, &settings, &change).unwrap();
+        assert!(first.score > 0.0 && (first.x.abs() - 0.02).abs() < 0.002 && first.y.abs() < 0.002, "{first:?}");
+        let placed = [PlacedModel { model: 0, pose: first }];
+        let models = [model];
+        let (mut left, mut left_density) = (observed.clone(), density.clone());
+        without_placed(&mut left, &mut left_density, &models, &placed, &settings);
+        let second = localize(&models[0], &left, &predicted, &left_density, &settings, &change).unwrap();
+        assert!(second.score > 0.0 && (second.x + first.x).abs() < 0.002, "the other square: {first:?} {second:?}");
+        let again = score(&models[0], &left, &predicted, [first.x, first.y, first.theta], &settings, &change);
+        assert_eq!(again, f64::NEG_INFINITY, "no cell under the first is left to explain");
+        let kept = |first_side: bool| {
+            (0..grid.cells())
+                .filter(|&k| {
+                    let (x, _) = grid.cell_centre(k as u32 % grid.nx, k as u32 / grid.nx);
+                    left_density[k] > 0.0 && ((x * first.x) > 0.0) == first_side
+                })
+                .count()
+        };
+        assert_eq!(kept(false), 49, "the other square keeps all its density");
+        assert!(kept(true) < 49 - 20, "the first one's is gone but for its rim: {}", kept(true));
     }
 
     #[test]

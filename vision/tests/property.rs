@@ -47,6 +47,7 @@ fn word() -> impl Strategy<Value = String> {
         ("sceneRecallFromRegister", 0),
         ("sceneRecallDepthStackIndex", 1),
         ("lf.inferScene", 1),
+        ("lf.inferDistinctObjects", 1),
         ("lf.setFocusedClass", 1),
         ("sceneAddPredictedFocusedObject", 3),
         ("scenePushSceneObjectPose", 1),

@@ -15,7 +15,8 @@ use crate::image_out::{
 };
 use crate::labelling::{label_rays, LabelSettings};
 use crate::model::{
-    capture, classify, compose, localize, score as model_score, wrap, Located, ModelSettings, ObjectModel, PlacedModel,
+    capture, classify, compose, localize, score as model_score, without_placed, wrap, Located, ModelSettings,
+    ObjectModel, PlacedModel,
 };
 use crate::poses::{refine_poses, reset_poses, RefineSettings};
 use crate::reflection::{suppress_reflections, SuppressionMode};
@@ -760,7 +761,7 @@ fn update_discrepancy(ctx: &mut Ctx, s: &mut VisionState) -> Result<(), RuntimeE
 
 /// The best placement of `models` (indices) in the scene as it stands.
 fn best_of(s: &VisionState, models: &[usize]) -> Result<Option<(usize, Located)>, String> {
-    let (observed, predicted, density) = scene_maps_of(s)?;
+    let (observed, predicted, density) = search_maps_of(s)?;
     let chosen: Vec<&ObjectModel> = models.iter().filter_map(|&k| s.models.get(k)).collect();
     let best = classify(&chosen, &observed, &predicted, &density, &s.model_settings(), &s.change).map_err(msg)?;
     Ok(best.map(|(i, l)| (models[i], l)))
@@ -779,14 +780,20 @@ fn predict_best(s: &mut VisionState, models: &[usize]) -> Result<bool, String> {
     }
 }
 
-/// Greedy scene inference (§11.4) as a job: at most `max` objects.
-fn infer_scene(ctx: &Ctx, _: &VisionState) -> Result<Work, RuntimeError> {
+/// Greedy scene inference (§11.4) as a job: at most `max` objects; with `distinct`, an object
+/// (a label and all its configurations, `label#k`) is placed at most once.
+fn infer_scene(ctx: &Ctx, _: &VisionState, distinct: bool) -> Result<Work, RuntimeError> {
     let max = count_arg(ctx, "the object limit", 0, 1000)? as usize;
     Ok(Box::new(move |s: &mut VisionState| {
-        let all: Vec<usize> = (0..s.models.len()).collect();
+        let label = |s: &VisionState, k: usize| s.models[k].name.split('#').next().unwrap_or_default().to_string();
+        let mut open: Vec<usize> = (0..s.models.len()).collect();
         let mut added = 0;
-        while added < max && predict_best(s, &all)? {
+        while added < max && !open.is_empty() && predict_best(s, &open)? {
             added += 1;
+            if distinct {
+                let placed = s.placed.last().map(|p| label(s, p.model));
+                open.retain(|&k| Some(label(s, k)) != placed);
+            }
         }
         Ok(Reply::default().push(Out::Int(added as i64)))
     }))
@@ -975,6 +982,14 @@ fn scene_maps_of(s: &VisionState) -> Result<(StatsMap, StatsMap, Vec<f64>), Stri
     Ok((s.observed_stats(), predicted, d.density.clone()))
 }
 
+/// The maps a search (localize, classify, greedy inference) scores on: the scene's, less the
+/// cells the predicted objects already cover (`without_placed`).
+fn search_maps_of(s: &VisionState) -> Result<(StatsMap, StatsMap, Vec<f64>), String> {
+    let (mut observed, predicted, mut density) = scene_maps_of(s)?;
+    without_placed(&mut observed, &mut density, &s.models, &s.placed, &s.model_settings());
+    Ok((observed, predicted, density))
+}
+
 fn capture_named(ctx: &mut Ctx, s: &mut VisionState, name: String, tau: f64) -> Result<(), RuntimeError> {
     let (observed, predicted, density) = scene_maps(ctx, s)?;
     let settings = ModelSettings { support_threshold: tau, ..s.model_settings() };
@@ -1012,7 +1027,7 @@ fn localize_word(ctx: &Ctx, s: &VisionState) -> Result<Work, RuntimeError> {
     scene_maps(ctx, s)?;
     Ok(Box::new(move |s: &mut VisionState| {
         let m = s.models.iter().find(|m| m.name == name).ok_or_else(|| msg(VisionError::UnknownModel { name }))?;
-        let (observed, predicted, density) = scene_maps_of(s)?;
+        let (observed, predicted, density) = search_maps_of(s)?;
         let l = localize(m, &observed, &predicted, &density, &s.model_settings(), &s.change).map_err(msg)?;
         Ok(located(Reply::default(), s, &l))
     }))
@@ -1588,7 +1603,7 @@ const WORDS: &[VisionWord] = &[
         s.model_settings.classification_mode = count(c, "the classification mode", 0, 1)? as u8;
         Ok(())
     }),
-    job("lf.localize", "( \"name\" -- x y theta score )", "the best base-frame pose of a model in the scene ((0, 0, 0, −∞) without candidates)", localize_word),
+    job("lf.localize", "( \"name\" -- x y theta score )", "the best base-frame pose of a model in the scene, outside the cells predicted objects cover ((0, 0, 0, −∞) without candidates)", localize_word),
     job("lf.classify", "( -- \"name\" x y theta score )", "the model that scores best, and its pose", classify_word),
     w("sceneScoreObjectAtPose", "( x y theta -- score )", "the score of the focused class's model at a base-frame pose", score_at_pose),
     w("scenePredictFocusedObject", "( -- )", "add the focused class's best placement if its score is positive", |c, s| {
@@ -1599,7 +1614,8 @@ const WORDS: &[VisionWord] = &[
         let all: Vec<usize> = (0..s.models.len()).collect();
         predict_best(s, &all).map(|_| ()).map_err(|m| c.error(m))
     }),
-    job("lf.inferScene", "( maxObjects -- n )", "greedy scene inference: add the best object while its score is positive; pushes how many were added", infer_scene),
+    job("lf.inferScene", "( maxObjects -- n )", "greedy scene inference: add the best object while its score is positive, each searched outside the cells of those already added; pushes how many were added", |c, s| infer_scene(c, s, false)),
+    job("lf.inferDistinctObjects", "( maxObjects -- n )", "lf.inferScene for a scene of distinct objects: each label (with all its configurations) is added at most once", |c, s| infer_scene(c, s, true)),
     w("sceneAddPredictedFocusedObject", "( x y theta -- )", "place the focused class's model at a base-frame pose", |c, s| {
         let [x, y, theta] = c.check(3, "three numbers", |a| Some([a[0].as_f64()?, a[1].as_f64()?, a[2].as_f64()?]))?;
         for (what, v) in [("x", x), ("y", y), ("theta", theta)] {
