@@ -109,7 +109,15 @@ fn every_program_runs_and_meets_its_targets_at_two_seeds() {
             let csv = std::fs::read_to_string(dir.join(record)).unwrap_or_else(|e| panic!("{record}: {e}"));
             assert_eq!(csv.lines().count(), rows + 1, "{record}:\n{csv}");
             assert!(csv.starts_with("object,others,true_x"), "{record}");
+            // A pick names what the simulator saw lifted.
+            for row in csv.lines().skip(1) {
+                let cells: Vec<&str> = row.split(',').collect();
+                assert_eq!(cells[11] == "1", !cells[12].is_empty(), "{record}: {row}");
+            }
         }
+        // And the parameters the picking program ran with, to run its trials again by hand.
+        let params = std::fs::read_to_string(dir.join("params-table-5.1.back")).expect("the Table 5.1 params");
+        assert!(params.contains("\"trials\" store") && params.contains("\"clampS\""), "{params}");
         // The scenes the programs ran on are written next to their images.
         for scene in [
             "raster.toml",

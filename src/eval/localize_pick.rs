@@ -187,13 +187,21 @@ pub struct Result5 {
     pub y: f64,
     pub theta: f64,
     pub classified: String,
+    /// Whether the program says its grasp held something.
     pub picked: bool,
+    /// What the simulator saw that grasp lift (filled in by `run_trials`).
+    pub lifted: Option<String>,
 }
 
 impl Result5 {
     /// The distance (mm) from the found position to the truth.
     pub fn error_mm(&self, truth: &Pose) -> f64 {
         1e3 * (self.x - truth.1).hypot(self.y - truth.2)
+    }
+
+    /// Whether the grasp lifted the target itself (among others it may close on a neighbour).
+    pub fn picked_target(&self, truth: &Pose) -> bool {
+        self.picked && self.lifted.as_deref() == Some(truth.0)
     }
 
     /// Whether the classification named the object (any of its configurations).
@@ -214,6 +222,7 @@ fn parse_results(v: &Value) -> Option<Vec<Result5>> {
                 theta: e.get(3)?.as_f64()?,
                 classified: e.get(5)?.as_str()?.to_string(),
                 picked: e.get(6)?.as_f64()? != 0.0,
+                lifted: None,
             })
         })
         .collect()
@@ -286,6 +295,10 @@ pub fn run_trials(
         "( {objects}) \"objectNames\" store ( {list}) \"trials\" store {} \"workspaceX\" store {} \"workspaceY\" store {scan} {map_extent} \"mapExtent\" store {tall_above} \"tallAbove\" store",
         WORKSPACE[0], WORKSPACE[1]
     );
+    // Kept beside the scene, so that the same trials can be run by hand:
+    // `back --robot baxter_left --scene scenes/FILE --fast params-PROGRAM.back examples/localize_and_pick.back`.
+    let params_path = setup.out.join(format!("params-{}.back", file_stem(program)));
+    std::fs::write(&params_path, &params).map_err(|e| format!("cannot write {}: {e}", params_path.display()))?;
     sim.run(m, "<eval>", &params, 5.0)?;
     let total = trials.len() as u64;
     let mut told = 0;
@@ -300,11 +313,25 @@ pub fn run_trials(
     // A trial takes seconds to a minute of wall time, on a machine shared with other work.
     let limit = 600.0 + 120.0 * total as f64;
     sim.run_watched(m, "examples/localize_and_pick.back", PROGRAM, limit, &mut watch)?;
-    let results = parse_results(&sim.var(m, "trialResults")?).ok_or("`trialResults` is not a list of results")?;
+    let mut results = parse_results(&sim.var(m, "trialResults")?).ok_or("`trialResults` is not a list of results")?;
     if results.len() != trials.len() {
         return Err(format!("{} results for {} trials", results.len(), trials.len()));
     }
-    let picked_events = sim.world()?.events.iter().filter(|e| matches!(e, SimEvent::Picked { .. })).count();
+    let lifts: Vec<String> = sim
+        .world()?
+        .events
+        .iter()
+        .filter_map(|e| match e {
+            SimEvent::Picked { object, .. } => Some(object.clone()),
+            _ => None,
+        })
+        .collect();
+    let picked_events = lifts.len();
+    // A trial grasps once, so the simulator's picks, in order, are those of the trials whose
+    // program says it picked (when the two counts differ, the callers' check fails anyway).
+    for (r, lift) in results.iter_mut().filter(|r| r.picked).zip(lifts) {
+        r.lifted = Some(lift);
+    }
     write_trial_record(setup, program, bodies, trials, &results)?;
     Ok((results, picked_events))
 }
@@ -319,7 +346,7 @@ fn write_trial_record(
     results: &[Result5],
 ) -> Result<(), String> {
     let mut csv = String::from(
-        "object,others,true_x,true_y,true_theta,found_x,found_y,found_theta,error_mm,yaw_error_deg,classified,picked\n",
+        "object,others,true_x,true_y,true_theta,found_x,found_y,found_theta,error_mm,yaw_error_deg,classified,picked,lifted\n",
     );
     for (t, r) in trials.iter().zip(results) {
         // A cylinder's yaw means nothing; an outline's counts modulo its symmetry.
@@ -328,7 +355,7 @@ fn write_trial_record(
             .find(|b| b.name == t.target.0 && !b.cylinder)
             .map_or(String::new(), |b| format!("{:.1}", turn_error_deg(r.theta, t.target.3, b.symmetry())));
         csv.push_str(&format!(
-            "{},{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.2},{yaw},{},{}\n",
+            "{},{},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.2},{yaw},{},{},{}\n",
             t.target.0,
             t.clutter.len(),
             t.target.1,
@@ -339,12 +366,17 @@ fn write_trial_record(
             r.theta,
             r.error_mm(&t.target),
             r.classified,
-            u8::from(r.picked)
+            u8::from(r.picked),
+            r.lifted.as_deref().unwrap_or("")
         ));
     }
-    let name: String = program.chars().map(|c| if c.is_ascii_alphanumeric() || c == '.' { c } else { '-' }).collect();
-    let path = setup.out.join(format!("trials-{name}.csv"));
+    let path = setup.out.join(format!("trials-{}.csv", file_stem(program)));
     std::fs::write(&path, csv).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+/// A program's name as part of a file name.
+fn file_stem(program: &str) -> String {
+    program.chars().map(|c| if c.is_ascii_alphanumeric() || c == '.' { c } else { '-' }).collect()
 }
 
 /// Where the trials happen.
@@ -386,8 +418,8 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
         let (mean, ci) = mean_ci(&errors);
         // Detection is classification of the object alone (the best model of all names it).
         let detected = mine.iter().filter(|(t, r)| t.clutter.is_empty() && r.named(b.name)).count();
-        let picked = mine.iter().filter(|(t, r)| t.clutter.is_empty() && r.picked).count();
-        let picked_clutter = mine.iter().filter(|(t, r)| !t.clutter.is_empty() && r.picked).count();
+        let picked = mine.iter().filter(|(t, r)| t.clutter.is_empty() && r.picked_target(&t.target)).count();
+        let picked_clutter = mine.iter().filter(|(t, r)| !t.clutter.is_empty() && r.picked_target(&t.target)).count();
         let yaw_shown = if b.cylinder {
             "— (cylinder)".to_string()
         } else {
@@ -449,7 +481,7 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
     ));
     figures.push(Figure::at_least(NAME, "pick accuracy", pct(picks, n * plain), 90.0, " %", 1));
     figures.push(Figure::at_least(NAME, "clutter pick accuracy", pct(clutter_picks, n * cluttered), 80.0, " %", 1));
-    let reported_picks = picks + clutter_picks;
+    let reported_picks = results.iter().filter(|r| r.picked).count();
     figures.push(Figure::check(
         NAME,
         "picks the program saw = picks the simulator saw",

@@ -30,7 +30,7 @@ struct Tally {
 
 fn tally(body: &Body, trials: &[Trial], results: &[Result5]) -> Tally {
     let mine: Vec<(&Trial, &Result5)> = trials.iter().zip(results).filter(|(t, _)| t.target.0 == body.name).collect();
-    let clean = |t: &Trial, r: &Result5| r.picked && body.fingers_clear(&t.target, r.x, r.y, r.theta);
+    let clean = |t: &Trial, r: &Result5| r.picked_target(&t.target) && body.fingers_clear(&t.target, r.x, r.y, r.theta);
     Tally {
         errors: mine.iter().map(|(t, r)| r.error_mm(&t.target)).collect(),
         named: mine.iter().filter(|(_, r)| r.named(body.name)).count(),

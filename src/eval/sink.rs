@@ -50,7 +50,7 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
     let clean = trials
         .iter()
         .zip(&results)
-        .filter(|(t, r)| r.picked && fork.fingers_clear(&t.target, r.x, r.y, r.theta))
+        .filter(|(t, r)| r.picked_target(&t.target) && fork.fingers_clear(&t.target, r.x, r.y, r.theta))
         .count();
     let (mean, ci) = mean_ci(&errors);
     let worst_yaw = yaw.iter().copied().fold(0.0, f64::max);
