@@ -75,6 +75,11 @@ fn scene_consistent(observed: &StatsMap, predicted: &StatsMap, density: Option<&
 }
 
 impl ObjectModel {
+    /// The object it is a configuration of: its name before any `#k` (§11.1).
+    pub fn label(&self) -> &str {
+        self.name.split('#').next().unwrap_or_default()
+    }
+
     /// Its crop, support weights and grid agree in size.
     fn consistent(&self) -> bool {
         self.density.len() == self.map.cells.len() && self.map.cells.len() == self.map.grid.cells()
@@ -615,9 +620,9 @@ pub fn compose(base: &StatsMap, models: &[ObjectModel], placed: &[PlacedModel], 
     out
 }
 
-/// The scene as greedy inference searches it once objects are placed: the cells a placed
-/// object covers are left out (observed n = 0, so uncovered in every score, and density 0, so
-/// no candidate is drawn from them). Objects are opaque and do not pass through each other, so
+/// The scene as a search sees it once objects are placed: the cells a placed object covers are
+/// left out (observed n = 0, so uncovered in every score, and density 0, so no candidate is
+/// drawn from them). Objects are opaque and do not pass through each other, so
 /// a cell one object explains is not evidence for another; without this the same object is
 /// found again on top of itself wherever its model's floored variances fit the observation a
 /// little better than the regularised variances of the painted prediction (a tall object on
@@ -629,11 +634,11 @@ pub fn without_placed(
     placed: &[PlacedModel],
     settings: &ModelSettings,
 ) {
-    let grid = observed.grid.clone();
+    let StatsMap { grid, cells, .. } = observed;
     for p in placed {
         let Some(m) = models.get(p.model) else { continue };
-        for_each_covered(&grid, m, &p.pose, settings, |k, _, _| {
-            observed.cells[k].n = 0;
+        for_each_covered(grid, m, &p.pose, settings, |k, _, _| {
+            cells[k].n = 0;
             if let Some(d) = density.get_mut(k) {
                 *d = 0.0;
             }

@@ -785,14 +785,12 @@ fn predict_best(s: &mut VisionState, models: &[usize]) -> Result<bool, String> {
 fn infer_scene(ctx: &Ctx, _: &VisionState, distinct: bool) -> Result<Work, RuntimeError> {
     let max = count_arg(ctx, "the object limit", 0, 1000)? as usize;
     Ok(Box::new(move |s: &mut VisionState| {
-        let label = |s: &VisionState, k: usize| s.models[k].name.split('#').next().unwrap_or_default().to_string();
         let mut open: Vec<usize> = (0..s.models.len()).collect();
         let mut added = 0;
         while added < max && !open.is_empty() && predict_best(s, &open)? {
             added += 1;
-            if distinct {
-                let placed = s.placed.last().map(|p| label(s, p.model));
-                open.retain(|&k| Some(label(s, k)) != placed);
+            if let Some(placed) = s.placed.last().filter(|_| distinct).and_then(|p| s.models.get(p.model)) {
+                open.retain(|&k| s.models[k].label() != placed.label());
             }
         }
         Ok(Reply::default().push(Out::Int(added as i64)))
