@@ -404,17 +404,26 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
          ---------- | ------- | ---------------------- | ------------- | --------- | ------ | ------------\n",
     );
     let mut figures = vec![];
-    let (mut all_errors, mut picks, mut clutter_picks, mut detections) = (vec![], 0, 0, 0);
-    let mut worst_yaw: f64 = 0.0;
+    // Localization is measured on the trials alone (the table's 25 per object, as in the
+    // dissertation); the clutter trials are there for the clutter pick, and their localization
+    // is reported beside it.
+    let (mut all_errors, mut clutter_errors, mut picks, mut clutter_picks, mut detections) = (vec![], vec![], 0, 0, 0);
+    let (mut worst_yaw, mut worst_clutter_yaw): (f64, f64) = (0.0, 0.0);
     for b in &bodies {
         let mine: Vec<(&Trial, &Result5)> = trials.iter().zip(&results).filter(|(t, _)| t.target.0 == b.name).collect();
-        let errors: Vec<f64> = mine.iter().map(|(t, r)| r.error_mm(&t.target)).collect();
-        let yaw: Vec<f64> = mine
-            .iter()
-            // Modulo the outline's symmetry: a half turn (a quarter for a square), which the
-            // fingers do not mind either.
-            .map(|(t, r)| turn_error_deg(r.theta, t.target.3, b.symmetry()))
-            .collect();
+        let (alone, among): (Vec<_>, Vec<_>) = mine.iter().partition(|(t, _)| t.clutter.is_empty());
+        let errors_of =
+            |set: &[&(&Trial, &Result5)]| set.iter().map(|(t, r)| r.error_mm(&t.target)).collect::<Vec<f64>>();
+        // Modulo the outline's symmetry: a half turn (a quarter for a square), which the
+        // fingers do not mind either.
+        let yaw_of = |set: &[&(&Trial, &Result5)]| {
+            set.iter().map(|(t, r)| turn_error_deg(r.theta, t.target.3, b.symmetry())).collect::<Vec<f64>>()
+        };
+        let (errors, yaw) = (errors_of(&alone), yaw_of(&alone));
+        clutter_errors.extend(errors_of(&among));
+        if !b.cylinder {
+            worst_clutter_yaw = yaw_of(&among).into_iter().fold(worst_clutter_yaw, f64::max);
+        }
         let (mean, ci) = mean_ci(&errors);
         // Detection is classification of the object alone (the best model of all names it).
         let detected = mine.iter().filter(|(t, r)| t.clutter.is_empty() && r.named(b.name)).count();
@@ -453,7 +462,7 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
     figures.push(
         Figure::at_most(
             NAME,
-            &format!("mean localization error, {} trials", all_errors.len()),
+            &format!("mean localization error, {} trials alone", all_errors.len()),
             mean,
             error_target,
             " mm",
@@ -470,6 +479,25 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
         "°",
         1,
     ));
+    if !clutter_errors.is_empty() {
+        let (clutter_mean, _) = mean_ci(&clutter_errors);
+        let near = clutter_errors.iter().filter(|e| **e <= 5.0).count();
+        figures.push(Figure::reported(
+            NAME,
+            &format!("in clutter: mean localization error, {} trials", clutter_errors.len()),
+            format!("{clutter_mean:.2} mm"),
+        ));
+        figures.push(Figure::reported(
+            NAME,
+            "in clutter: found within 5 mm (vision.md T5c: 45 of 50)",
+            format!("{near} of {}", clutter_errors.len()),
+        ));
+        figures.push(Figure::reported(
+            NAME,
+            "in clutter: worst yaw error (not cylinders)",
+            format!("{worst_clutter_yaw:.1}°"),
+        ));
+    }
     let pct = |k: usize, of: usize| 100.0 * k as f64 / of.max(1) as f64;
     figures.push(Figure::at_least(
         NAME,

@@ -3,7 +3,7 @@
 //! scene's discrepancy density, scoring by the log-likelihood ratio of model against prediction,
 //! parabolic refinement, classification, composition of predicted objects, and greedy inference.
 
-use crate::discrepancy::{ln_normal, DiscrepancySettings, LnNormal3};
+use crate::discrepancy::{change_probability, ln_normal, DiscrepancySettings, LnNormal3};
 use crate::error::{Result, VisionError};
 use crate::grid::{CellStats, GridSpec, StatsMap};
 use rayon::prelude::*;
@@ -37,6 +37,9 @@ pub struct ModelSettings {
     pub classification_mode: u8,
     pub min_count: u64,
     pub sigma2_min: f64,
+    /// Width in cells of the ring just outside a model's support where the model says its
+    /// object is not (the surround it was captured with); 0 scores the support alone (§11.3).
+    pub surround: u32,
 }
 
 impl Default for ModelSettings {
@@ -50,6 +53,7 @@ impl Default for ModelSettings {
             classification_mode: 1,
             min_count: 20,
             sigma2_min: 10.0,
+            surround: 0,
         }
     }
 }
@@ -205,7 +209,8 @@ fn reach(m: &ObjectModel) -> i64 {
 }
 
 /// The score of the model at (x, y, θ) (§11.3 step 4): Σ over supported, covered cells of
-/// ln N(observed; model) − ln N(observed; predicted); −∞ below the minimum coverage.
+/// ln N(observed; model) − ln N(observed; predicted), less what the surround ring's occupied
+/// cells cost (`ModelSettings::surround`); −∞ below the minimum coverage.
 pub fn score(
     m: &ObjectModel,
     observed: &StatsMap,
@@ -222,59 +227,135 @@ pub fn score(
     let r = reach(m);
     let (ci, cj) = ((x / g.cell + xc).round() as i64, (y / g.cell + yc).round() as i64);
     let rows = (cj - r).max(0)..=(cj + r).min(g.ny as i64 - 1);
-    let supported = rows
-        .flat_map(|j| ((ci - r).max(0)..=(ci + r).min(g.nx as i64 - 1)).map(move |i| (i, j)))
-        .filter_map(|(i, j)| {
+    let grown = grown_support(m, settings.surround);
+    let (mut supported, mut ring) = (vec![], vec![]);
+    for j in rows {
+        for i in (ci - r).max(0)..=(ci + r).min(g.nx as i64 - 1) {
             let (px, py) = g.cell_centre(i as u32, j as u32);
             let (qx, qy) = to_model(px, py, x, y, theta);
-            if support_at(m, qx, qy) <= settings.support_threshold {
-                return None;
-            }
-            let (model, _) = sample(m, qx, qy, settings.min_count)?;
-            Some((
-                (i + g.nx as i64 * j) as usize,
-                LnNormal3::new(model.mean, model.var.map(|v| v.max(settings.sigma2_min))),
-            ))
-        });
-    let background = |k: usize| background_term(&observed.cells[k], &predicted.cells[k], settings, change);
-    tally(supported, observed, background, settings.min_coverage)
-}
-
-/// The model turned by one of the search's orientations, sampled at whole-cell offsets: the
-/// supported offsets (di, dj) and the model's Gaussian there (a candidate sits on a cell
-/// centre, so every candidate of that orientation shares these samples).
-struct TurnedModel {
-    offsets: Vec<(i64, i64, LnNormal3)>,
-}
-
-impl TurnedModel {
-    fn new(m: &ObjectModel, theta: f64, cell: f64, settings: &ModelSettings) -> TurnedModel {
-        let r = reach(m);
-        let mut offsets = vec![];
-        for dj in -r..=r {
-            for di in -r..=r {
-                let (qx, qy) = to_model(di as f64 * cell, dj as f64 * cell, 0.0, 0.0, theta);
-                if support_at(m, qx, qy) <= settings.support_threshold {
-                    continue;
-                }
-                if let Some((model, _)) = sample(m, qx, qy, settings.min_count) {
-                    offsets.push((di, dj, LnNormal3::new(model.mean, model.var.map(|v| v.max(settings.sigma2_min)))));
-                }
+            let k = (i + g.nx as i64 * j) as usize;
+            match place(m, grown.as_deref(), qx, qy, settings) {
+                Place::Support(gaussian) => supported.push((k, gaussian)),
+                Place::Ring => ring.push(k),
+                Place::Outside => {}
             }
         }
-        TurnedModel { offsets }
+    }
+    let terms = |k: usize| cell_terms(&observed.cells[k], &predicted.cells[k], settings, change);
+    tally(supported.into_iter(), ring.into_iter(), observed, terms, settings.min_coverage)
+}
+
+/// Where a model-frame point falls for scoring.
+enum Place {
+    /// On the support, with the model's Gaussian there (variances floored at σ²_min).
+    Support(LnNormal3),
+    /// In the surround ring: off the support, within `surround` cells of it.
+    Ring,
+    Outside,
+}
+
+fn place(m: &ObjectModel, grown: Option<&[f64]>, qx: f64, qy: f64, settings: &ModelSettings) -> Place {
+    let Some(nb) = neighbours(m, qx, qy) else { return Place::Outside };
+    let at = |values: &[f64]| nb.iter().map(|(k, w)| w * values[*k]).sum::<f64>();
+    if at(&m.density) > settings.support_threshold {
+        return match sample(m, qx, qy, settings.min_count) {
+            Some((model, _)) => {
+                Place::Support(LnNormal3::new(model.mean, model.var.map(|v| v.max(settings.sigma2_min))))
+            }
+            None => Place::Outside,
+        };
+    }
+    match grown {
+        Some(grown) if at(grown) > settings.support_threshold => Place::Ring,
+        _ => Place::Outside,
     }
 }
 
-/// Per scene cell, what scoring needs whatever the model: whether observed and predicted are
-/// dense enough, and Σ_ch ln N(observed; predicted).
+/// The model's support density grown by `cells` (each cell the largest density within that
+/// many cells of it), whose points over τ_s off the support are the surround ring; `None` for 0.
+fn grown_support(m: &ObjectModel, cells: u32) -> Option<Vec<f64>> {
+    if cells == 0 {
+        return None;
+    }
+    let (nx, ny) = (i64::from(m.map.grid.nx), i64::from(m.map.grid.ny));
+    let r = i64::from(cells);
+    let disk: Vec<(i64, i64)> = (-r..=r)
+        .flat_map(|dj| (-r..=r).map(move |di| (di, dj)))
+        .filter(|(di, dj)| di * di + dj * dj <= r * r)
+        .collect();
+    Some(
+        (0..ny)
+            .flat_map(|j| (0..nx).map(move |i| (i, j)))
+            .map(|(i, j)| {
+                disk.iter()
+                    .filter_map(|(di, dj)| {
+                        let (a, b) = (i + di, j + dj);
+                        (a >= 0 && b >= 0 && a < nx && b < ny).then(|| m.density[(a + nx * b) as usize])
+                    })
+                    .fold(0.0, f64::max)
+            })
+            .collect(),
+    )
+}
+
+/// The model turned by one of the search's orientations, sampled at whole-cell offsets: the
+/// supported offsets (di, dj) and the model's Gaussian there, and the surround ring's offsets
+/// (a candidate sits on a cell centre, so every candidate of that orientation shares these).
+struct TurnedModel {
+    offsets: Vec<(i64, i64, LnNormal3)>,
+    ring: Vec<(i64, i64)>,
+}
+
+impl TurnedModel {
+    fn new(m: &ObjectModel, grown: Option<&[f64]>, theta: f64, cell: f64, settings: &ModelSettings) -> TurnedModel {
+        let r = reach(m);
+        let (mut offsets, mut ring) = (vec![], vec![]);
+        for dj in -r..=r {
+            for di in -r..=r {
+                let (qx, qy) = to_model(di as f64 * cell, dj as f64 * cell, 0.0, 0.0, theta);
+                match place(m, grown, qx, qy, settings) {
+                    Place::Support(gaussian) => offsets.push((di, dj, gaussian)),
+                    Place::Ring => ring.push((di, dj)),
+                    Place::Outside => {}
+                }
+            }
+        }
+        TurnedModel { offsets, ring }
+    }
+}
+
+/// Per scene cell, what scoring needs whatever the model.
+#[derive(Clone, Copy, Debug)]
+struct CellTerms {
+    /// Σ_ch ln N(observed; predicted), `None` where observed or predicted is thinner than n_min.
+    background: Option<f64>,
+    /// What the cell costs a model whose surround ring it is in: nothing unless it has changed
+    /// (change probability over τ_s); then how much better than the prediction the cell is
+    /// explained by a Gaussian at its own mean (variance floored at σ²_min), the most any other
+    /// object there could explain it by, and which the model, saying its object is not there,
+    /// gives up.
+    occupied: f64,
+}
+
 fn scene_terms(
     observed: &StatsMap,
     predicted: &StatsMap,
     settings: &ModelSettings,
     change: &DiscrepancySettings,
-) -> Vec<Option<f64>> {
-    observed.cells.par_iter().zip(&predicted.cells).map(|(o, p)| background_term(o, p, settings, change)).collect()
+) -> Vec<CellTerms> {
+    observed.cells.par_iter().zip(&predicted.cells).map(|(o, p)| cell_terms(o, p, settings, change)).collect()
+}
+
+fn cell_terms(o: &CellStats, p: &CellStats, settings: &ModelSettings, change: &DiscrepancySettings) -> CellTerms {
+    let background = background_term(o, p, settings, change);
+    let occupied = match background {
+        Some(b) if settings.surround > 0 && change_probability(o, p, change) > settings.support_threshold => {
+            let own: f64 = o.var.iter().map(|v| -0.5 * (TAU * v.max(settings.sigma2_min)).ln()).sum();
+            (own - b).max(0.0)
+        }
+        _ => 0.0,
+    };
+    CellTerms { background, occupied }
 }
 
 /// Σ_ch ln N(observed; predicted) of one cell, `None` where either is thinner than n_min.
@@ -290,18 +371,20 @@ fn background_term(
 }
 
 /// The score of §11.3 from the model's Gaussians over its supported in-map cells
-/// (cell, mean, floored variance) and each cell's background term: Σ over covered cells of
-/// ln N(observed; model) − background; −∞ below the minimum coverage.
+/// (cell, mean, floored variance), its surround ring's in-map cells and each cell's terms:
+/// Σ over covered cells of ln N(observed; model) − background, less Σ over the ring of what
+/// its occupied cells cost; −∞ below the minimum coverage.
 fn tally(
     supported: impl Iterator<Item = (usize, LnNormal3)>,
+    ring: impl Iterator<Item = usize>,
     observed: &StatsMap,
-    background: impl Fn(usize) -> Option<f64>,
+    terms: impl Fn(usize) -> CellTerms,
     min_coverage: f64,
 ) -> f64 {
     let (mut total, mut support, mut covered) = (0.0, 0u64, 0u64);
     for (k, gaussian) in supported {
         support += 1;
-        let Some(b) = background(k) else { continue };
+        let Some(b) = terms(k).background else { continue };
         covered += 1;
         let o = &observed.cells[k];
         for ch in 0..3 {
@@ -310,10 +393,9 @@ fn tally(
         total -= b;
     }
     if support == 0 || (covered as f64) < min_coverage * support as f64 {
-        f64::NEG_INFINITY
-    } else {
-        total
+        return f64::NEG_INFINITY;
     }
+    total - ring.map(|k| terms(k).occupied).sum::<f64>()
 }
 
 /// `score` at the centre of cell (ci, cj) with a turned model: the same sum, from the shared
@@ -321,18 +403,20 @@ fn tally(
 fn score_on_cell(
     t: &TurnedModel,
     observed: &StatsMap,
-    terms: &[Option<f64>],
+    terms: &[CellTerms],
     ci: i64,
     cj: i64,
     settings: &ModelSettings,
 ) -> f64 {
     let g = &observed.grid;
     let (nx, ny) = (i64::from(g.nx), i64::from(g.ny));
-    let supported = t.offsets.iter().filter_map(|&(di, dj, gaussian)| {
+    let in_map = move |di: i64, dj: i64| {
         let (i, j) = (ci + di, cj + dj);
-        (i >= 0 && j >= 0 && i < nx && j < ny).then_some(((i + nx * j) as usize, gaussian))
-    });
-    tally(supported, observed, |k| terms[k], settings.min_coverage)
+        (i >= 0 && j >= 0 && i < nx && j < ny).then_some((i + nx * j) as usize)
+    };
+    let supported = t.offsets.iter().filter_map(|&(di, dj, gaussian)| in_map(di, dj).map(|k| (k, gaussian)));
+    let ring = t.ring.iter().filter_map(|&(di, dj)| in_map(di, dj));
+    tally(supported, ring, observed, |k| terms[k], settings.min_coverage)
 }
 
 /// One candidate: correlation, orientation index, cell.
@@ -494,9 +578,10 @@ pub fn localize(
             Located { x, y, theta, score: c.c }
         })
     } else {
+        let grown = grown_support(m, settings.surround);
         let turned: Vec<TurnedModel> = (0..settings.orientations.max(1))
             .into_par_iter()
-            .map(|o| TurnedModel::new(m, TAU * o as f64 / n, g.cell, settings))
+            .map(|o| TurnedModel::new(m, grown.as_deref(), TAU * o as f64 / n, g.cell, settings))
             .collect();
         let terms = scene_terms(observed, predicted, settings, change);
         cands
@@ -758,6 +843,62 @@ mod tests {
         };
         assert_eq!(kept(false), 49, "the other square keeps all its density");
         assert!(kept(true) < 49 - 20, "the first one's is gone but for its rim: {}", kept(true));
+    }
+
+    #[test]
+    fn the_surround_ring_keeps_a_small_model_out_of_a_larger_object_of_its_colour() {
+        // A small bright square (a little off the model's shade) and a large one of exactly the
+        // model's shade: on the support alone the model fits best inside the large one; with a
+        // surround ring, the large square around it says the model's object is not there.
+        let anchor = GridSpec::default_at(0.0).anchor;
+        let cell = |mean: f64| CellStats { n: 50, mean: [mean; 3], var: [10.0; 3], raw_var: [10.0; 3] };
+        let crop = GridSpec::new(0.002, 13, 13, anchor, 1, u64::MAX).unwrap();
+        let inside = |k: usize| (3..10).contains(&(k % 13)) && (3..10).contains(&(k / 13));
+        let model = ObjectModel {
+            name: "square".into(),
+            map: StatsMap {
+                grid: crop.clone(),
+                cells: (0..crop.cells()).map(|k| cell(if inside(k) { 200.0 } else { 60.0 })).collect(),
+                height: None,
+            },
+            density: (0..crop.cells()).map(|k| if inside(k) { 1.0 } else { 0.0 }).collect(),
+            capture_pose: [0.0; 3],
+        };
+        let grid = GridSpec::new(0.002, 61, 31, anchor, 1, u64::MAX).unwrap();
+        let predicted = StatsMap { grid: grid.clone(), cells: vec![cell(60.0); grid.cells()], height: None };
+        let mut observed = predicted.clone();
+        let mut density = vec![0.0; grid.cells()];
+        for j in 0..grid.ny {
+            for i in 0..grid.nx {
+                let (x, y) = grid.cell_centre(i, j);
+                let small = (x + 0.03).abs() < 0.007 && y.abs() < 0.007;
+                let large = (x - 0.03).abs() < 0.015 && y.abs() < 0.015;
+                if small || large {
+                    observed.cells[grid.index(i, j)] = cell(if small { 190.0 } else { 200.0 });
+                    density[grid.index(i, j)] = 1.0;
+                }
+            }
+        }
+        let change = DiscrepancySettings::default();
+        let found = |surround: u32| {
+            let settings = ModelSettings { orientations: 4, surround, ..ModelSettings::default() };
+            localize(&model, &observed, &predicted, &density, &settings, &change).unwrap()
+        };
+        let alone = found(0);
+        assert!((alone.x - 0.03).abs() < 0.01, "on the support alone, inside the large square: {alone:?}");
+        let ringed = found(3);
+        assert!((ringed.x + 0.03).abs() < 0.002 && ringed.y.abs() < 0.002, "on the small square: {ringed:?}");
+        // The search's shared samples and the direct score agree on the ring too.
+        let settings = ModelSettings { orientations: 4, surround: 3, refine: false, ..ModelSettings::default() };
+        let grid_pose = localize(&model, &observed, &predicted, &density, &settings, &change).unwrap();
+        let direct =
+            score(&model, &observed, &predicted, [grid_pose.x, grid_pose.y, grid_pose.theta], &settings, &change);
+        assert!((grid_pose.score - direct).abs() < 1e-6 * direct.abs(), "{grid_pose:?} {direct}");
+        // On its own square the ring is all table, so it costs nothing.
+        let settings = ModelSettings { surround: 3, ..ModelSettings::default() };
+        let at_home = score(&model, &observed, &predicted, [-0.03, 0.0, 0.0], &settings, &change);
+        let plain = score(&model, &observed, &predicted, [-0.03, 0.0, 0.0], &ModelSettings::default(), &change);
+        assert!(at_home.is_finite() && (at_home - plain).abs() < 1e-9, "{at_home} {plain}");
     }
 
     #[test]

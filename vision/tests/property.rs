@@ -38,6 +38,7 @@ fn word() -> impl Strategy<Value = String> {
         ("lf.framePose", 1),
         ("streamSetImageBufferCurrentIdx", 1),
         ("lf.setOrientations", 1),
+        ("lf.setSurround", 1),
         ("setCameraMuX", 1),
         ("lf.calibrate", 4),
         ("sceneUpdateObservedFromStreamBufferAtZNoRecalcAll", 2),

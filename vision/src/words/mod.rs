@@ -1593,6 +1593,10 @@ const WORDS: &[VisionWord] = &[
         s.model_settings.orientations = count(c, "the orientation count", 1, 3600)? as usize;
         Ok(())
     }),
+    w("lf.setSurround", "( cells -- )", "the ring of cells just outside a model's support that a score wants free of other changes: each changed cell there costs what another object could explain of it (default 0: the support alone, as vision.md §11.3)", |c, s| {
+        s.model_settings.surround = count(c, "the surround width", 0, 50)? as u32;
+        Ok(())
+    }),
     w("sceneSetDiscrepancySearchDepth", "( D -- )", "candidates scored per model (default 3000)", |c, s| {
         s.model_settings.search_depth = count(c, "the search depth", 1, 10_000_000)? as usize;
         Ok(())
