@@ -795,32 +795,48 @@ mod tests {
         assert_eq!(score(&model, &observed, &predicted, [0.0; 3], &settings, &change), f64::NEG_INFINITY);
     }
 
-    #[test]
-    fn a_placed_object_takes_its_cells_out_of_the_next_search() {
-        // Two equal bright squares on a dark table: the first search finds one; with it placed,
-        // the search finds the other and cannot put a second copy on the first.
-        let anchor = GridSpec::default_at(0.0).anchor;
-        let cell = |mean: f64| CellStats { n: 50, mean: [mean; 3], var: [10.0; 3], raw_var: [10.0; 3] };
-        let crop = GridSpec::new(0.002, 7, 7, anchor, 1, u64::MAX).unwrap();
-        let model = ObjectModel {
-            name: "square".into(),
-            map: StatsMap { grid: crop, cells: vec![cell(200.0); 49], height: None },
-            density: vec![1.0; 49],
-            capture_pose: [0.0; 3],
-        };
-        let grid = GridSpec::new(0.002, 41, 21, anchor, 1, u64::MAX).unwrap();
-        let predicted = StatsMap { grid: grid.clone(), cells: vec![cell(60.0); grid.cells()], height: None };
+    /// A cell seen 50 times, grey at `mean`.
+    fn grey(mean: f64) -> CellStats {
+        CellStats { n: 50, mean: [mean; 3], var: [10.0; 3], raw_var: [10.0; 3] }
+    }
+
+    /// A dark table of nx × ny 2 mm cells (the prediction) and its observation with the shades
+    /// `paint(x, y)` gives painted on (discrepancy density 1 there).
+    fn painted_table(
+        nx: u64,
+        ny: u64,
+        paint: impl Fn(f64, f64) -> Option<f64>,
+    ) -> (GridSpec, StatsMap, StatsMap, Vec<f64>) {
+        let grid = GridSpec::new(0.002, nx, ny, GridSpec::default_at(0.0).anchor, 1, u64::MAX).unwrap();
+        let predicted = StatsMap { grid: grid.clone(), cells: vec![grey(60.0); grid.cells()], height: None };
         let mut observed = predicted.clone();
         let mut density = vec![0.0; grid.cells()];
         for j in 0..grid.ny {
             for i in 0..grid.nx {
                 let (x, y) = grid.cell_centre(i, j);
-                if y.abs() < 0.007 && ((x + 0.02).abs() < 0.007 || (x - 0.02).abs() < 0.007) {
-                    observed.cells[grid.index(i, j)] = cell(200.0);
+                if let Some(shade) = paint(x, y) {
+                    observed.cells[grid.index(i, j)] = grey(shade);
                     density[grid.index(i, j)] = 1.0;
                 }
             }
         }
+        (grid, predicted, observed, density)
+    }
+
+    #[test]
+    fn a_placed_object_takes_its_cells_out_of_the_next_search() {
+        // Two equal bright squares on a dark table: the first search finds one; with it placed,
+        // the search finds the other and cannot put a second copy on the first.
+        let crop = GridSpec::new(0.002, 7, 7, GridSpec::default_at(0.0).anchor, 1, u64::MAX).unwrap();
+        let model = ObjectModel {
+            name: "square".into(),
+            map: StatsMap { grid: crop, cells: vec![grey(200.0); 49], height: None },
+            density: vec![1.0; 49],
+            capture_pose: [0.0; 3],
+        };
+        let (grid, predicted, observed, density) = painted_table(41, 21, |x, y| {
+            (y.abs() < 0.007 && ((x + 0.02).abs() < 0.007 || (x - 0.02).abs() < 0.007)).then_some(200.0)
+        });
         let (settings, change) =
             (ModelSettings { orientations: 4, ..ModelSettings::default() }, DiscrepancySettings::default());
         let first = localize(&model, &observed, &predicted, &density, &settings, &change).unwrap();
@@ -850,35 +866,25 @@ mod tests {
         // A small bright square (a little off the model's shade) and a large one of exactly the
         // model's shade: on the support alone the model fits best inside the large one; with a
         // surround ring, the large square around it says the model's object is not there.
-        let anchor = GridSpec::default_at(0.0).anchor;
-        let cell = |mean: f64| CellStats { n: 50, mean: [mean; 3], var: [10.0; 3], raw_var: [10.0; 3] };
-        let crop = GridSpec::new(0.002, 13, 13, anchor, 1, u64::MAX).unwrap();
+        let crop = GridSpec::new(0.002, 13, 13, GridSpec::default_at(0.0).anchor, 1, u64::MAX).unwrap();
         let inside = |k: usize| (3..10).contains(&(k % 13)) && (3..10).contains(&(k / 13));
         let model = ObjectModel {
             name: "square".into(),
             map: StatsMap {
                 grid: crop.clone(),
-                cells: (0..crop.cells()).map(|k| cell(if inside(k) { 200.0 } else { 60.0 })).collect(),
+                cells: (0..crop.cells()).map(|k| grey(if inside(k) { 200.0 } else { 60.0 })).collect(),
                 height: None,
             },
             density: (0..crop.cells()).map(|k| if inside(k) { 1.0 } else { 0.0 }).collect(),
             capture_pose: [0.0; 3],
         };
-        let grid = GridSpec::new(0.002, 61, 31, anchor, 1, u64::MAX).unwrap();
-        let predicted = StatsMap { grid: grid.clone(), cells: vec![cell(60.0); grid.cells()], height: None };
-        let mut observed = predicted.clone();
-        let mut density = vec![0.0; grid.cells()];
-        for j in 0..grid.ny {
-            for i in 0..grid.nx {
-                let (x, y) = grid.cell_centre(i, j);
-                let small = (x + 0.03).abs() < 0.007 && y.abs() < 0.007;
-                let large = (x - 0.03).abs() < 0.015 && y.abs() < 0.015;
-                if small || large {
-                    observed.cells[grid.index(i, j)] = cell(if small { 190.0 } else { 200.0 });
-                    density[grid.index(i, j)] = 1.0;
-                }
+        let (_, predicted, observed, density) = painted_table(61, 31, |x, y| {
+            if (x + 0.03).abs() < 0.007 && y.abs() < 0.007 {
+                Some(190.0)
+            } else {
+                ((x - 0.03).abs() < 0.015 && y.abs() < 0.015).then_some(200.0)
             }
-        }
+        });
         let change = DiscrepancySettings::default();
         let found = |surround: u32| {
             let settings = ModelSettings { orientations: 4, surround, ..ModelSettings::default() };
