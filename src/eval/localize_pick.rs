@@ -426,9 +426,9 @@ fn measure(setup: &Setup) -> Result<Outcome, String> {
         }
         let (mean, ci) = mean_ci(&errors);
         // Detection is classification of the object alone (the best model of all names it).
-        let detected = mine.iter().filter(|(t, r)| t.clutter.is_empty() && r.named(b.name)).count();
-        let picked = mine.iter().filter(|(t, r)| t.clutter.is_empty() && r.picked_target(&t.target)).count();
-        let picked_clutter = mine.iter().filter(|(t, r)| !t.clutter.is_empty() && r.picked_target(&t.target)).count();
+        let detected = alone.iter().filter(|(_, r)| r.named(b.name)).count();
+        let picked = alone.iter().filter(|(t, r)| r.picked_target(&t.target)).count();
+        let picked_clutter = among.iter().filter(|(t, r)| r.picked_target(&t.target)).count();
         let yaw_shown = if b.cylinder {
             "— (cylinder)".to_string()
         } else {

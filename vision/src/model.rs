@@ -172,8 +172,13 @@ fn neighbours(m: &ObjectModel, qx: f64, qy: f64) -> Option<[(usize, f64); 4]> {
     ])
 }
 
+/// The bilinear mix of one value per model cell over a point's four neighbours.
+fn mix(nb: &[(usize, f64); 4], values: &[f64]) -> f64 {
+    nb.iter().map(|(k, w)| w * values[*k]).sum()
+}
+
 fn support_at(m: &ObjectModel, qx: f64, qy: f64) -> f64 {
-    neighbours(m, qx, qy).map_or(0.0, |nb| nb.iter().map(|(k, w)| w * m.density[*k]).sum())
+    neighbours(m, qx, qy).map_or(0.0, |nb| mix(&nb, &m.density))
 }
 
 /// The model's bilinear mean and variance at q when all four neighbours have n ≥ `min_n`.
@@ -256,8 +261,7 @@ enum Place {
 
 fn place(m: &ObjectModel, grown: Option<&[f64]>, qx: f64, qy: f64, settings: &ModelSettings) -> Place {
     let Some(nb) = neighbours(m, qx, qy) else { return Place::Outside };
-    let at = |values: &[f64]| nb.iter().map(|(k, w)| w * values[*k]).sum::<f64>();
-    if at(&m.density) > settings.support_threshold {
+    if mix(&nb, &m.density) > settings.support_threshold {
         return match sample(m, qx, qy, settings.min_count) {
             Some((model, _)) => {
                 Place::Support(LnNormal3::new(model.mean, model.var.map(|v| v.max(settings.sigma2_min))))
@@ -266,7 +270,7 @@ fn place(m: &ObjectModel, grown: Option<&[f64]>, qx: f64, qy: f64, settings: &Mo
         };
     }
     match grown {
-        Some(grown) if at(grown) > settings.support_threshold => Place::Ring,
+        Some(grown) if mix(&nb, grown) > settings.support_threshold => Place::Ring,
         _ => Place::Outside,
     }
 }
