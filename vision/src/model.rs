@@ -40,6 +40,11 @@ pub struct ModelSettings {
     /// Width in cells of the ring just outside a model's support where the model says its
     /// object is not (the surround it was captured with); 0 scores the support alone (§11.3).
     pub surround: u32,
+    /// How many hypotheses refinement starts from: the best-scored candidate of each of this
+    /// many orientations (best first); the best refined pose wins. 1 refines the best candidate
+    /// alone (§11.3 step 6). More finds a sharp peak between two grid orientations that a broad
+    /// hump elsewhere outscores on the grid.
+    pub refine_candidates: usize,
 }
 
 impl Default for ModelSettings {
@@ -54,6 +59,7 @@ impl Default for ModelSettings {
             min_count: 20,
             sigma2_min: 10.0,
             surround: 0,
+            refine_candidates: 1,
         }
     }
 }
@@ -224,6 +230,19 @@ pub fn score(
     settings: &ModelSettings,
     change: &DiscrepancySettings,
 ) -> f64 {
+    score_grown(m, grown_support(m, settings.surround).as_deref(), observed, predicted, [x, y, theta], settings, change)
+}
+
+/// `score` with the model's grown support (`grown_support`) given, so that a search grows it once.
+fn score_grown(
+    m: &ObjectModel,
+    grown: Option<&[f64]>,
+    observed: &StatsMap,
+    predicted: &StatsMap,
+    [x, y, theta]: [f64; 3],
+    settings: &ModelSettings,
+    change: &DiscrepancySettings,
+) -> f64 {
     let g = &observed.grid;
     if !scene_consistent(observed, predicted, None) || !m.consistent() || ![x, y, theta].iter().all(|v| v.is_finite()) {
         return f64::NEG_INFINITY;
@@ -232,14 +251,13 @@ pub fn score(
     let r = reach(m);
     let (ci, cj) = ((x / g.cell + xc).round() as i64, (y / g.cell + yc).round() as i64);
     let rows = (cj - r).max(0)..=(cj + r).min(g.ny as i64 - 1);
-    let grown = grown_support(m, settings.surround);
     let (mut supported, mut ring) = (vec![], vec![]);
     for j in rows {
         for i in (ci - r).max(0)..=(ci + r).min(g.nx as i64 - 1) {
             let (px, py) = g.cell_centre(i as u32, j as u32);
             let (qx, qy) = to_model(px, py, x, y, theta);
             let k = (i + g.nx as i64 * j) as usize;
-            match place(m, grown.as_deref(), qx, qy, settings) {
+            match place(m, grown, qx, qy, settings) {
                 Place::Support(gaussian) => supported.push((k, gaussian)),
                 Place::Ring => ring.push(k),
                 Place::Outside => {}
@@ -575,56 +593,77 @@ pub fn localize(
         let (x, y) = g.cell_centre(c.i, c.j);
         (x, y, TAU * c.o as f64 / n)
     };
-    let score_at = |x: f64, y: f64, t: f64| score(m, observed, predicted, [x, y, t], settings, change);
-    let best = if settings.classification_mode == 0 {
-        cands.first().map(|c| {
+    if settings.classification_mode == 0 {
+        return Ok(cands.first().map_or(Located::NONE, |c| {
             let (x, y, theta) = pose(c);
-            Located { x, y, theta, score: c.c }
+            Located { x, y, theta: wrap(theta), score: c.c }
+        }));
+    }
+    let grown = grown_support(m, settings.surround);
+    let score_at =
+        |x: f64, y: f64, t: f64| score_grown(m, grown.as_deref(), observed, predicted, [x, y, t], settings, change);
+    let turned: Vec<TurnedModel> = (0..settings.orientations.max(1))
+        .into_par_iter()
+        .map(|o| TurnedModel::new(m, grown.as_deref(), TAU * o as f64 / n, g.cell, settings))
+        .collect();
+    let terms = scene_terms(observed, predicted, settings, change);
+    let scored: Vec<(usize, Located)> = cands
+        .par_iter()
+        .map(|c| {
+            let (x, y, theta) = pose(c);
+            let score = score_on_cell(&turned[c.o], observed, &terms, i64::from(c.i), i64::from(c.j), settings);
+            (c.o, Located { x, y, theta, score })
         })
-    } else {
-        let grown = grown_support(m, settings.surround);
-        let turned: Vec<TurnedModel> = (0..settings.orientations.max(1))
-            .into_par_iter()
-            .map(|o| TurnedModel::new(m, grown.as_deref(), TAU * o as f64 / n, g.cell, settings))
-            .collect();
-        let terms = scene_terms(observed, predicted, settings, change);
-        cands
-            .par_iter()
-            .map(|c| {
-                let (x, y, theta) = pose(c);
-                let score = score_on_cell(&turned[c.o], observed, &terms, i64::from(c.i), i64::from(c.j), settings);
-                Located { x, y, theta, score }
-            })
-            .collect::<Vec<_>>()
-            .into_iter()
-            // The first best in candidate order wins ties.
-            .fold(None, |acc: Option<Located>, l| match acc {
-                Some(a) if a.score >= l.score => Some(a),
-                _ => Some(l),
-            })
-    };
-    let Some(mut best) = best else { return Ok(Located::NONE) };
-    if settings.refine && settings.classification_mode != 0 && best.score.is_finite() {
+        .collect();
+    let starts = refinement_starts(&scored, settings.orientations.max(1), settings.refine_candidates.max(1));
+    if starts.is_empty() {
+        return Ok(Located::NONE);
+    }
+    let refine = |grid_best: Located| {
+        if !settings.refine || !grid_best.score.is_finite() {
+            return grid_best;
+        }
         let (dx, dt) = (g.cell, TAU / n);
-        let mut refined = best;
+        let mut refined = grid_best;
         let along =
-            |f: &dyn Fn(f64) -> f64, step: f64| parabola_offset(f(-step), best.score, f(step)).map(|o| o * step);
-        if let Some(o) = along(&|d| score_at(best.x + d, best.y, best.theta), dx) {
+            |f: &dyn Fn(f64) -> f64, step: f64| parabola_offset(f(-step), grid_best.score, f(step)).map(|o| o * step);
+        if let Some(o) = along(&|d| score_at(grid_best.x + d, grid_best.y, grid_best.theta), dx) {
             refined.x += o;
         }
-        if let Some(o) = along(&|d| score_at(best.x, best.y + d, best.theta), dx) {
+        if let Some(o) = along(&|d| score_at(grid_best.x, grid_best.y + d, grid_best.theta), dx) {
             refined.y += o;
         }
-        if let Some(o) = along(&|d| score_at(best.x, best.y, best.theta + d), dt) {
+        if let Some(o) = along(&|d| score_at(grid_best.x, grid_best.y, grid_best.theta + d), dt) {
             refined.theta += o;
         }
         refined.score = score_at(refined.x, refined.y, refined.theta);
-        if refined.score >= best.score {
-            best = refined;
+        if refined.score >= grid_best.score {
+            refined
+        } else {
+            grid_best
         }
-    }
+    };
+    let refined: Vec<Located> = starts.par_iter().map(|&l| refine(l)).collect();
+    // The first best in start order wins ties.
+    let mut best = refined.into_iter().reduce(|a, l| if l.score > a.score { l } else { a }).unwrap_or(Located::NONE);
     best.theta = wrap(best.theta);
     Ok(best)
+}
+
+/// Where refinement starts: the best-scored candidate of each orientation (the first in candidate
+/// order among equals), the `k` best of those, best first (ties by candidate order). With k = 1
+/// that is the best candidate, the first best in candidate order.
+fn refinement_starts(scored: &[(usize, Located)], orientations: usize, k: usize) -> Vec<Located> {
+    let mut per_orientation: Vec<Option<(usize, Located)>> = vec![None; orientations];
+    for (rank, &(o, l)) in scored.iter().enumerate() {
+        let slot = &mut per_orientation[o];
+        if slot.is_none_or(|(_, b)| l.score > b.score) {
+            *slot = Some((rank, l));
+        }
+    }
+    let mut starts: Vec<(usize, Located)> = per_orientation.into_iter().flatten().collect();
+    starts.sort_by(|(ra, a), (rb, b)| b.score.total_cmp(&a.score).then(ra.cmp(rb)));
+    starts.into_iter().take(k).map(|(_, l)| l).collect()
 }
 
 /// The best of `models` (by name order, ties keep the first) localized in the scene (§11.4):
@@ -909,6 +948,51 @@ mod tests {
         let at_home = score(&model, &observed, &predicted, [-0.03, 0.0, 0.0], &settings, &change);
         let plain = score(&model, &observed, &predicted, [-0.03, 0.0, 0.0], &ModelSettings::default(), &change);
         assert!(at_home.is_finite() && (at_home - plain).abs() < 1e-9, "{at_home} {plain}");
+    }
+
+    #[test]
+    fn refining_every_orientations_best_finds_a_peak_between_grid_orientations() {
+        // A bar turned half a grid step (22.5° of 8 orientations) and a dimmer bar lying along a
+        // grid orientation: on the grid the dim one wins, but refined from its own orientations'
+        // best cells the turned bar scores more.
+        let crop = GridSpec::new(0.002, 13, 13, GridSpec::default_at(0.0).anchor, 1, u64::MAX).unwrap();
+        let inside = |k: usize| (2..11).contains(&(k % 13)) && (5..8).contains(&(k / 13));
+        let model = ObjectModel {
+            name: "bar".into(),
+            map: StatsMap {
+                grid: crop.clone(),
+                cells: (0..crop.cells()).map(|k| grey(if inside(k) { 200.0 } else { 60.0 })).collect(),
+                height: None,
+            },
+            density: (0..crop.cells()).map(|k| if inside(k) { 1.0 } else { 0.0 }).collect(),
+            capture_pose: [0.0; 3],
+        };
+        let turn = TAU / 16.0;
+        let (_, predicted, observed, density) = painted_table(61, 31, |x, y| {
+            let (u, v) = to_model(x, y, -0.03, 0.0, turn);
+            if u.abs() < 0.009 && v.abs() < 0.003 {
+                Some(200.0)
+            } else {
+                ((x - 0.03).abs() < 0.003 && y.abs() < 0.009).then_some(185.0)
+            }
+        });
+        let change = DiscrepancySettings::default();
+        let found = |refine_candidates: usize| {
+            let settings = ModelSettings { orientations: 8, refine_candidates, ..ModelSettings::default() };
+            localize(&model, &observed, &predicted, &density, &settings, &change).unwrap()
+        };
+        let settings = ModelSettings { orientations: 8, ..ModelSettings::default() };
+        let at = |pose: [f64; 3]| score(&model, &observed, &predicted, pose, &settings, &change);
+        let (turned, on_grid, dim) = (at([-0.03, 0.0, turn]), at([-0.03, 0.0, 0.0]), at([0.03, 0.0, TAU / 4.0]));
+        assert!(on_grid < dim && dim < turned, "the premise: {on_grid} < {dim} < {turned}");
+        let (one, all) = (found(1), found(8));
+        assert!((one.x - 0.03).abs() < 0.002, "the best grid candidate alone refines on the dim bar: {one:?}");
+        assert!(
+            (all.x + 0.03).abs() < 0.001
+                && all.y.abs() < 0.001
+                && (wrap(all.theta - turn) % std::f64::consts::PI).abs() < 0.02,
+            "every orientation's best refined: the turned bar {all:?}"
+        );
     }
 
     #[test]

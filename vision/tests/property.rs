@@ -39,6 +39,7 @@ fn word() -> impl Strategy<Value = String> {
         ("streamSetImageBufferCurrentIdx", 1),
         ("lf.setOrientations", 1),
         ("lf.setSurround", 1),
+        ("lf.setRefineCandidates", 1),
         ("setCameraMuX", 1),
         ("lf.calibrate", 4),
         ("sceneUpdateObservedFromStreamBufferAtZNoRecalcAll", 2),

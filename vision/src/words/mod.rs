@@ -1597,6 +1597,10 @@ const WORDS: &[VisionWord] = &[
         s.model_settings.surround = count(c, "the surround width", 0, 50)? as u32;
         Ok(())
     }),
+    w("lf.setRefineCandidates", "( k -- )", "refinement starts from the best candidate of each of the k best-scoring orientations, and the best refined pose wins (default 1: the best candidate alone, as vision.md §11.3)", |c, s| {
+        s.model_settings.refine_candidates = count(c, "the refined candidate count", 1, 3600)? as usize;
+        Ok(())
+    }),
     w("sceneSetDiscrepancySearchDepth", "( D -- )", "candidates scored per model (default 3000)", |c, s| {
         s.model_settings.search_depth = count(c, "the search depth", 1, 10_000_000)? as usize;
         Ok(())
