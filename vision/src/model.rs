@@ -866,6 +866,23 @@ mod tests {
         (grid, predicted, observed, density)
     }
 
+    /// A model captured on a 13 × 13 crop of dark table (shade 60, no support) with a bright
+    /// rectangle (shade 200, density 1) over the columns `cols` and rows `rows`.
+    fn bright_model(name: &str, cols: std::ops::Range<usize>, rows: std::ops::Range<usize>) -> ObjectModel {
+        let crop = GridSpec::new(0.002, 13, 13, GridSpec::default_at(0.0).anchor, 1, u64::MAX).unwrap();
+        let inside = |k: usize| cols.contains(&(k % 13)) && rows.contains(&(k / 13));
+        ObjectModel {
+            name: name.into(),
+            map: StatsMap {
+                grid: crop.clone(),
+                cells: (0..crop.cells()).map(|k| grey(if inside(k) { 200.0 } else { 60.0 })).collect(),
+                height: None,
+            },
+            density: (0..crop.cells()).map(|k| if inside(k) { 1.0 } else { 0.0 }).collect(),
+            capture_pose: [0.0; 3],
+        }
+    }
+
     #[test]
     fn a_placed_object_takes_its_cells_out_of_the_next_search() {
         // Two equal bright squares on a dark table: the first search finds one; with it placed,
@@ -909,18 +926,7 @@ mod tests {
         // A small bright square (a little off the model's shade) and a large one of exactly the
         // model's shade: on the support alone the model fits best inside the large one; with a
         // surround ring, the large square around it says the model's object is not there.
-        let crop = GridSpec::new(0.002, 13, 13, GridSpec::default_at(0.0).anchor, 1, u64::MAX).unwrap();
-        let inside = |k: usize| (3..10).contains(&(k % 13)) && (3..10).contains(&(k / 13));
-        let model = ObjectModel {
-            name: "square".into(),
-            map: StatsMap {
-                grid: crop.clone(),
-                cells: (0..crop.cells()).map(|k| grey(if inside(k) { 200.0 } else { 60.0 })).collect(),
-                height: None,
-            },
-            density: (0..crop.cells()).map(|k| if inside(k) { 1.0 } else { 0.0 }).collect(),
-            capture_pose: [0.0; 3],
-        };
+        let model = bright_model("square", 3..10, 3..10);
         let (_, predicted, observed, density) = painted_table(61, 31, |x, y| {
             if (x + 0.03).abs() < 0.007 && y.abs() < 0.007 {
                 Some(190.0)
@@ -955,18 +961,7 @@ mod tests {
         // A bar turned half a grid step (22.5° of 8 orientations) and a dimmer bar lying along a
         // grid orientation: on the grid the dim one wins, but refined from its own orientations'
         // best cells the turned bar scores more.
-        let crop = GridSpec::new(0.002, 13, 13, GridSpec::default_at(0.0).anchor, 1, u64::MAX).unwrap();
-        let inside = |k: usize| (2..11).contains(&(k % 13)) && (5..8).contains(&(k / 13));
-        let model = ObjectModel {
-            name: "bar".into(),
-            map: StatsMap {
-                grid: crop.clone(),
-                cells: (0..crop.cells()).map(|k| grey(if inside(k) { 200.0 } else { 60.0 })).collect(),
-                height: None,
-            },
-            density: (0..crop.cells()).map(|k| if inside(k) { 1.0 } else { 0.0 }).collect(),
-            capture_pose: [0.0; 3],
-        };
+        let model = bright_model("bar", 2..11, 5..8);
         let turn = TAU / 16.0;
         let (_, predicted, observed, density) = painted_table(61, 31, |x, y| {
             let (u, v) = to_model(x, y, -0.03, 0.0, turn);
