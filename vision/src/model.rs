@@ -588,7 +588,8 @@ pub fn localize(
         return Err(VisionError::ModelCellSizeMismatch { model: m.map.grid.cell, scene: g.cell });
     }
     let cands = candidates(m, density, g, settings);
-    let n = settings.orientations.max(1) as f64;
+    let orientations = settings.orientations.max(1);
+    let n = orientations as f64;
     let pose = |c: &Candidate| {
         let (x, y) = g.cell_centre(c.i, c.j);
         (x, y, TAU * c.o as f64 / n)
@@ -602,7 +603,7 @@ pub fn localize(
     let grown = grown_support(m, settings.surround);
     let score_at =
         |x: f64, y: f64, t: f64| score_grown(m, grown.as_deref(), observed, predicted, [x, y, t], settings, change);
-    let turned: Vec<TurnedModel> = (0..settings.orientations.max(1))
+    let turned: Vec<TurnedModel> = (0..orientations)
         .into_par_iter()
         .map(|o| TurnedModel::new(m, grown.as_deref(), TAU * o as f64 / n, g.cell, settings))
         .collect();
@@ -615,10 +616,7 @@ pub fn localize(
             (c.o, Located { x, y, theta, score })
         })
         .collect();
-    let starts = refinement_starts(&scored, settings.orientations.max(1), settings.refine_candidates.max(1));
-    if starts.is_empty() {
-        return Ok(Located::NONE);
-    }
+    let starts = refinement_starts(&scored, orientations, settings.refine_candidates.max(1));
     let refine = |grid_best: Located| {
         if !settings.refine || !grid_best.score.is_finite() {
             return grid_best;
@@ -644,7 +642,7 @@ pub fn localize(
         }
     };
     let refined: Vec<Located> = starts.par_iter().map(|&l| refine(l)).collect();
-    // The first best in start order wins ties.
+    // The first best in start order wins ties; no start (no candidate) is NONE.
     let mut best = refined.into_iter().reduce(|a, l| if l.score > a.score { l } else { a }).unwrap_or(Located::NONE);
     best.theta = wrap(best.theta);
     Ok(best)
