@@ -10,7 +10,7 @@ use super::msgs::{
     PoseWithCovariance, Range as RangeMsg, StringMsg, Time, Twist as TwistMsg,
 };
 use super::participant::{RosNode, RosResult};
-use crate::capability::{AiboRange, Capability, ControlMode, EStop, RobotHandles, Twist, AIBO_JOINTS};
+use crate::capability::{AiboPose, AiboRange, Capability, ControlMode, EStop, Gait, RobotHandles, Twist, AIBO_JOINTS};
 use crate::config::{Kind, Pr2Part, RobotConfig};
 use crate::sim::{Scene, SimClock, SimWorld};
 use ros2_client::{Publisher, Subscription};
@@ -179,6 +179,52 @@ fn note(log: &mut Vec<String>, name: &str, r: Result<(), crate::capability::Robo
     }
 }
 
+/// The 18 Aibo joints of a `joint_command` (radians on the wire) in degrees, or `None` when one
+/// is missing.
+fn aibo_pose_of(m: &JointMsg) -> Option<AiboPose> {
+    let mut pose = [0.0; 18];
+    for (q, n) in pose.iter_mut().zip(AIBO_JOINTS) {
+        let i = m.name.iter().position(|x| x == n)?;
+        *q = m.position.get(i)?.to_degrees();
+    }
+    Some(pose)
+}
+
+/// One tick of the Aibo's commands, in the order that keeps each of them: motors first
+/// (switching them on holds the joints where they are), then the gait (a stop holds the pose
+/// the joints are in), then the pose. A client stops a timed walk with a zero twist and may
+/// send a pose at once after (`dogWaitUntilGaitDone 45 dogHeadPanTo dogSendMotorState`); when
+/// both arrive in one tick the pose must land after the stop, or the stop throws it away and
+/// `dogComeToStop` waits for a head that never turns.
+fn obey_gait(
+    g: &dyn Gait,
+    motors: Option<bool>,
+    twist: Option<&TwistMsg>,
+    pose: Option<AiboPose>,
+    name: &str,
+    log: &mut Vec<String>,
+) {
+    if let Some(on) = motors {
+        note(log, name, g.set_motors(on), "motors");
+    }
+    if let Some(m) = twist {
+        // The Aibo walks or turns at its own speed until told to stop.
+        let r = if m.linear.x != 0.0 {
+            g.walk(m.linear.x.signum(), 3600.0)
+        } else if m.angular.z != 0.0 {
+            g.turn(m.angular.z.signum(), 3600.0)
+        } else if g.gait_active().unwrap_or(false) {
+            g.stop()
+        } else {
+            Ok(())
+        };
+        note(log, name, r, "cmd_vel");
+    }
+    if let Some(q) = pose {
+        note(log, name, g.send_joints(&q), "joint_command");
+    }
+}
+
 impl Served {
     fn new(node: &RosNode, cfg: &RobotConfig, handles: RobotHandles) -> RosResult<Served> {
         let topics = cfg.config.ros2.clone().unwrap_or_default().topics.unwrap_or_default();
@@ -298,47 +344,19 @@ impl Served {
         }
         let mut joints = self.joint_command.as_ref().map(|s| super::drain(s, "joint_command"));
         if let Some(g) = &h.gait {
-            // Motors first: switching them on holds the joints where they are, and a pose sent
-            // in the same tick must land after that.
-            if let Some(sub) = &self.motors {
-                if let Some(m) = super::drain(sub, "motors").0.last() {
-                    note(&mut log, &name, g.set_motors(m.data), "motors");
-                }
-            }
+            let motors = self.motors.as_ref().and_then(|sub| super::drain(sub, "motors").0.last().map(|m| m.data));
+            let mut pose = None;
             if let Some((msgs, bad)) = joints.take() {
                 log.extend(bad);
                 if let Some(m) = msgs.last() {
-                    let q: Option<Vec<f64>> = AIBO_JOINTS
-                        .iter()
-                        .map(|n| {
-                            m.name.iter().position(|x| x == n).and_then(|i| m.position.get(i)).map(|r| r.to_degrees())
-                        })
-                        .collect();
-                    match q {
-                        Some(q) => {
-                            let mut pose = [0.0; 18];
-                            pose.copy_from_slice(&q);
-                            note(&mut log, &name, g.send_joints(&pose), "joint_command");
-                        }
+                    match aibo_pose_of(m) {
+                        Some(q) => pose = Some(q),
                         None => log.push(format!("`{name}` joint_command: the 18 Aibo joints are needed")),
                     }
                 }
             }
-            if let Some(sub) = &self.cmd_vel {
-                if let Some(m) = super::drain(sub, "cmd_vel").0.last() {
-                    // The Aibo walks or turns at its own speed until told to stop.
-                    let r = if m.linear.x != 0.0 {
-                        g.walk(m.linear.x.signum(), 3600.0)
-                    } else if m.angular.z != 0.0 {
-                        g.turn(m.angular.z.signum(), 3600.0)
-                    } else if g.gait_active().unwrap_or(false) {
-                        g.stop()
-                    } else {
-                        Ok(())
-                    };
-                    note(&mut log, &name, r, "cmd_vel");
-                }
-            }
+            let twist = self.cmd_vel.as_ref().and_then(|sub| super::drain(sub, "cmd_vel").0.pop());
+            obey_gait(g.as_ref(), motors, twist.as_ref(), pose, &name, &mut log);
         }
         if let (Some(ee), Some(Ok(t))) = (&h.end_effector, targets.into_iter().last()) {
             let in_joints = h.arm.as_ref().and_then(|a| a.control_mode().ok()) == Some(ControlMode::Joints);
@@ -577,5 +595,41 @@ impl Served {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{load_configs, resolve_robot, Backend};
+    use crate::words::scene_for;
+
+    /// The simulated Aibo's gait, as `back sim` builds it, with its motors on.
+    fn sim_gait() -> (Arc<Mutex<SimWorld>>, Arc<dyn Gait>) {
+        let sources = resolve_robot("aibo").expect("the shipped aibo config");
+        let configs = load_configs(&sources, Some(Backend::Sim), None).expect("a valid config");
+        let scene = scene_for(&configs, None).expect("the aibo's scene");
+        let (world, handles) = crate::sim::build(&configs, scene, SimClock::new(), EStop::new());
+        let gait = handles[0].gait.clone().expect("the aibo has a gait");
+        gait.set_motors(true).expect("motors on");
+        (world, gait)
+    }
+
+    #[test]
+    fn a_pose_that_arrives_in_the_tick_of_a_stop_lands_after_the_stop() {
+        let (world, g) = sim_gait();
+        let step = |n: usize| (0..n).for_each(|_| world.lock().expect("the world").step());
+        g.send_joints(&crate::aibo::STAND).expect("stand up");
+        step(400);
+        g.walk(1.0, 3600.0).expect("walk");
+        step(20);
+        let mut pose = g.joint_state().expect("joints").1;
+        let head_pan = AIBO_JOINTS.iter().position(|n| *n == "HeadPan").expect("a head pan joint");
+        pose[head_pan] = 45.0;
+        let mut log = vec![];
+        obey_gait(g.as_ref(), None, Some(&TwistMsg::default()), Some(pose), "aibo", &mut log);
+        assert!(log.is_empty(), "{log:?}");
+        assert!(!g.gait_active().expect("gait state"), "the zero twist stopped the walk");
+        assert_eq!(g.commanded().expect("commanded")[head_pan], 45.0, "the pose is not thrown away by the stop");
     }
 }
