@@ -45,6 +45,9 @@ pub struct ModelSettings {
     /// alone (§11.3 step 6). More finds a sharp peak between two grid orientations that a broad
     /// hump elsewhere outscores on the grid.
     pub refine_candidates: usize,
+    /// σ_h (metres) of the height term (`HeightTerm`), for models and photographs that carry
+    /// heights (ML-depth maps, §8.2); 0 scores colour alone (§11.3).
+    pub height_sigma: f64,
 }
 
 impl Default for ModelSettings {
@@ -60,6 +63,7 @@ impl Default for ModelSettings {
             sigma2_min: 10.0,
             surround: 0,
             refine_candidates: 1,
+            height_sigma: 0.0,
         }
     }
 }
@@ -251,39 +255,50 @@ fn score_grown(
     let r = reach(m);
     let (ci, cj) = ((x / g.cell + xc).round() as i64, (y / g.cell + yc).round() as i64);
     let rows = (cj - r).max(0)..=(cj + r).min(g.ny as i64 - 1);
+    let heights = measured_heights(m, settings);
     let (mut supported, mut ring) = (vec![], vec![]);
     for j in rows {
         for i in (ci - r).max(0)..=(ci + r).min(g.nx as i64 - 1) {
             let (px, py) = g.cell_centre(i as u32, j as u32);
             let (qx, qy) = to_model(px, py, x, y, theta);
             let k = (i + g.nx as i64 * j) as usize;
-            match place(m, grown, qx, qy, settings) {
-                Place::Support(gaussian) => supported.push((k, gaussian)),
+            match place(m, grown, heights, qx, qy, settings) {
+                Place::Support(gaussian, h) => supported.push((k, gaussian, h)),
                 Place::Ring => ring.push(k),
                 Place::Outside => {}
             }
         }
     }
-    let terms = |k: usize| cell_terms(&observed.cells[k], &predicted.cells[k], settings, change);
-    tally(supported.into_iter(), ring.into_iter(), observed, terms, settings.min_coverage)
+    let terms = |k: usize| cell_terms(observed, predicted, k, settings, change);
+    let height = HeightTerm::new(observed, settings);
+    tally(supported.into_iter(), ring.into_iter(), observed, terms, settings, height.as_ref())
 }
 
 /// Where a model-frame point falls for scoring.
 enum Place {
-    /// On the support, with the model's Gaussian there (variances floored at σ²_min).
-    Support(LnNormal3),
+    /// On the support, with the model's Gaussian there (variances floored at σ²_min) and its
+    /// height there when the height term is on and all four neighbours know theirs.
+    Support(LnNormal3, Option<f64>),
     /// In the surround ring: off the support, within `surround` cells of it.
     Ring,
     Outside,
 }
 
-fn place(m: &ObjectModel, grown: Option<&[f64]>, qx: f64, qy: f64, settings: &ModelSettings) -> Place {
+fn place(
+    m: &ObjectModel,
+    grown: Option<&[f64]>,
+    heights: Option<&[f32]>,
+    qx: f64,
+    qy: f64,
+    settings: &ModelSettings,
+) -> Place {
     let Some(nb) = neighbours(m, qx, qy) else { return Place::Outside };
     if mix(&nb, &m.density) > settings.support_threshold {
         return match sample(m, qx, qy, settings.min_count) {
-            Some((model, _)) => {
-                Place::Support(LnNormal3::new(model.mean, model.var.map(|v| v.max(settings.sigma2_min))))
-            }
+            Some((model, _)) => Place::Support(
+                LnNormal3::new(model.mean, model.var.map(|v| v.max(settings.sigma2_min))),
+                heights.and_then(|layer| model_height(layer, &nb)),
+            ),
             None => Place::Outside,
         };
     }
@@ -291,6 +306,28 @@ fn place(m: &ObjectModel, grown: Option<&[f64]>, qx: f64, qy: f64, settings: &Mo
         Some(grown) if mix(&nb, grown) > settings.support_threshold => Place::Ring,
         _ => Place::Outside,
     }
+}
+
+/// The model's height layer when the height term is on and the layer was measured: a layer of
+/// one height is the plane of a focused render (§7), which says nothing of the object's shape.
+fn measured_heights<'m>(m: &'m ObjectModel, settings: &ModelSettings) -> Option<&'m [f32]> {
+    let layer = m.map.height.as_deref().filter(|_| settings.height_sigma > 0.0)?;
+    let mut known = layer.iter().filter(|h| h.is_finite());
+    let first = known.next()?;
+    known.any(|h| h != first).then_some(layer)
+}
+
+/// The bilinear height of a model's layer over a point's neighbours, when all four are known.
+fn model_height(layer: &[f32], nb: &[(usize, f64); 4]) -> Option<f64> {
+    let mut h = 0.0;
+    for (k, w) in nb {
+        let v = f64::from(*layer.get(*k)?);
+        if !v.is_finite() {
+            return None;
+        }
+        h += w * v;
+    }
+    Some(h)
 }
 
 /// The model's support density grown by `cells` (each cell the largest density within that
@@ -321,22 +358,24 @@ fn grown_support(m: &ObjectModel, cells: u32) -> Option<Vec<f64>> {
 }
 
 /// The model turned by one of the search's orientations, sampled at whole-cell offsets: the
-/// supported offsets (di, dj) and the model's Gaussian there, and the surround ring's offsets
-/// (a candidate sits on a cell centre, so every candidate of that orientation shares these).
+/// supported offsets (di, dj) and the model's Gaussian (and height) there, and the surround
+/// ring's offsets (a candidate sits on a cell centre, so every candidate of that orientation
+/// shares these).
 struct TurnedModel {
-    offsets: Vec<(i64, i64, LnNormal3)>,
+    offsets: Vec<(i64, i64, LnNormal3, Option<f64>)>,
     ring: Vec<(i64, i64)>,
 }
 
 impl TurnedModel {
     fn new(m: &ObjectModel, grown: Option<&[f64]>, theta: f64, cell: f64, settings: &ModelSettings) -> TurnedModel {
         let r = reach(m);
+        let heights = measured_heights(m, settings);
         let (mut offsets, mut ring) = (vec![], vec![]);
         for dj in -r..=r {
             for di in -r..=r {
                 let (qx, qy) = to_model(di as f64 * cell, dj as f64 * cell, 0.0, 0.0, theta);
-                match place(m, grown, qx, qy, settings) {
-                    Place::Support(gaussian) => offsets.push((di, dj, gaussian)),
+                match place(m, grown, heights, qx, qy, settings) {
+                    Place::Support(gaussian, h) => offsets.push((di, dj, gaussian, h)),
                     Place::Ring => ring.push((di, dj)),
                     Place::Outside => {}
                 }
@@ -357,6 +396,8 @@ struct CellTerms {
     /// object there could explain it by, and which the model, saying its object is not there,
     /// gives up.
     occupied: f64,
+    /// The observed height, when the height term is on and it is known.
+    height: Option<f64>,
 }
 
 fn scene_terms(
@@ -365,10 +406,25 @@ fn scene_terms(
     settings: &ModelSettings,
     change: &DiscrepancySettings,
 ) -> Vec<CellTerms> {
-    observed.cells.par_iter().zip(&predicted.cells).map(|(o, p)| cell_terms(o, p, settings, change)).collect()
+    (0..observed.cells.len()).into_par_iter().map(|k| cell_terms(observed, predicted, k, settings, change)).collect()
 }
 
-fn cell_terms(o: &CellStats, p: &CellStats, settings: &ModelSettings, change: &DiscrepancySettings) -> CellTerms {
+/// The terms of cell `k` of the observed and predicted maps.
+fn cell_terms(
+    observed: &StatsMap,
+    predicted: &StatsMap,
+    k: usize,
+    settings: &ModelSettings,
+    change: &DiscrepancySettings,
+) -> CellTerms {
+    let (o, p) = (&observed.cells[k], &predicted.cells[k]);
+    let height = observed
+        .height
+        .as_ref()
+        .filter(|_| settings.height_sigma > 0.0)
+        .and_then(|l| l.get(k))
+        .map(|h| f64::from(*h))
+        .filter(|h| h.is_finite());
     let background = background_term(o, p, settings, change);
     let occupied = match background {
         Some(b) if settings.surround > 0 && change_probability(o, p, change) > settings.support_threshold => {
@@ -377,7 +433,7 @@ fn cell_terms(o: &CellStats, p: &CellStats, settings: &ModelSettings, change: &D
         }
         _ => 0.0,
     };
-    CellTerms { background, occupied }
+    CellTerms { background, occupied, height }
 }
 
 /// Σ_ch ln N(observed; predicted) of one cell, `None` where either is thinner than n_min.
@@ -392,29 +448,72 @@ fn background_term(
     })
 }
 
-/// The score of §11.3 from the model's Gaussians over its supported in-map cells
-/// (cell, mean, floored variance), its surround ring's in-map cells and each cell's terms:
-/// Σ over covered cells of ln N(observed; model) − background, less Σ over the ring of what
-/// its occupied cells cost; −∞ below the minimum coverage.
+/// The height term of a score. The ML depth of a textureless or occluded cell is any plane of
+/// the sweep, and the prediction (the empty workspace photographed so) knows no better, so the
+/// prediction's side is uniform over the heights the photograph holds (width H), and the
+/// model's side a mixture that allows for such outliers: a supported cell adds
+/// ln((1 − ε)·N(h_o; h_M, σ_h²) + ε/H) − ln(1/H), between ln ε (a top where the photograph
+/// holds something else) and about ln(H/(σ_h·√(2π))) (heights agree).
+struct HeightTerm {
+    /// (1 − ε)·H/(σ_h·√(2π)).
+    peak: f64,
+    two_var: f64,
+}
+
+/// ε: the share of cells whose measured height says nothing.
+const HEIGHT_OUTLIERS: f64 = 0.1;
+
+impl HeightTerm {
+    /// `None` when the term is off or the photograph has no heights (or all at one height).
+    fn new(observed: &StatsMap, settings: &ModelSettings) -> Option<HeightTerm> {
+        let sigma = settings.height_sigma;
+        let layer = observed.height.as_ref().filter(|_| sigma > 0.0)?;
+        let (lo, hi) = layer
+            .iter()
+            .map(|h| f64::from(*h))
+            .filter(|h| h.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), h| (lo.min(h), hi.max(h)));
+        let span = hi - lo;
+        (span > 0.0).then(|| HeightTerm {
+            peak: (1.0 - HEIGHT_OUTLIERS) * span / (sigma * TAU.sqrt()),
+            two_var: 2.0 * sigma * sigma,
+        })
+    }
+
+    /// The term of one cell, observed height `ho`, model height `hm`.
+    fn at(&self, ho: f64, hm: f64) -> f64 {
+        (self.peak * (-(ho - hm).powi(2) / self.two_var).exp() + HEIGHT_OUTLIERS).ln()
+    }
+}
+
+/// The score of §11.3 from the model's Gaussians (and heights) over its supported in-map cells,
+/// its surround ring's in-map cells and each cell's terms: Σ over covered cells of
+/// ln N(observed; model) − background (plus the height term where both heights are known),
+/// less Σ over the ring of what its occupied cells cost; −∞ below the minimum coverage.
 fn tally(
-    supported: impl Iterator<Item = (usize, LnNormal3)>,
+    supported: impl Iterator<Item = (usize, LnNormal3, Option<f64>)>,
     ring: impl Iterator<Item = usize>,
     observed: &StatsMap,
     terms: impl Fn(usize) -> CellTerms,
-    min_coverage: f64,
+    settings: &ModelSettings,
+    height_term: Option<&HeightTerm>,
 ) -> f64 {
     let (mut total, mut support, mut covered) = (0.0, 0u64, 0u64);
-    for (k, gaussian) in supported {
+    for (k, gaussian, model_h) in supported {
         support += 1;
-        let Some(b) = terms(k).background else { continue };
+        let t = terms(k);
+        let Some(b) = t.background else { continue };
         covered += 1;
         let o = &observed.cells[k];
         for ch in 0..3 {
             total += gaussian.at(ch, o.mean[ch]);
         }
         total -= b;
+        if let (Some(h), Some(hm), Some(ho)) = (height_term, model_h, t.height) {
+            total += h.at(ho, hm);
+        }
     }
-    if support == 0 || (covered as f64) < min_coverage * support as f64 {
+    if support == 0 || (covered as f64) < settings.min_coverage * support as f64 {
         return f64::NEG_INFINITY;
     }
     total - ring.map(|k| terms(k).occupied).sum::<f64>()
@@ -429,6 +528,7 @@ fn score_on_cell(
     ci: i64,
     cj: i64,
     settings: &ModelSettings,
+    height: Option<&HeightTerm>,
 ) -> f64 {
     let g = &observed.grid;
     let (nx, ny) = (i64::from(g.nx), i64::from(g.ny));
@@ -436,9 +536,9 @@ fn score_on_cell(
         let (i, j) = (ci + di, cj + dj);
         (i >= 0 && j >= 0 && i < nx && j < ny).then_some((i + nx * j) as usize)
     };
-    let supported = t.offsets.iter().filter_map(|&(di, dj, gaussian)| in_map(di, dj).map(|k| (k, gaussian)));
+    let supported = t.offsets.iter().filter_map(|&(di, dj, gaussian, h)| in_map(di, dj).map(|k| (k, gaussian, h)));
     let ring = t.ring.iter().filter_map(|&(di, dj)| in_map(di, dj));
-    tally(supported, ring, observed, |k| terms[k], settings.min_coverage)
+    tally(supported, ring, observed, |k| terms[k], settings, height)
 }
 
 /// One candidate: correlation, orientation index, cell.
@@ -608,11 +708,20 @@ pub fn localize(
         .map(|o| TurnedModel::new(m, grown.as_deref(), TAU * o as f64 / n, g.cell, settings))
         .collect();
     let terms = scene_terms(observed, predicted, settings, change);
+    let height = HeightTerm::new(observed, settings);
     let scored: Vec<(usize, Located)> = cands
         .par_iter()
         .map(|c| {
             let (x, y, theta) = pose(c);
-            let score = score_on_cell(&turned[c.o], observed, &terms, i64::from(c.i), i64::from(c.j), settings);
+            let score = score_on_cell(
+                &turned[c.o],
+                observed,
+                &terms,
+                i64::from(c.i),
+                i64::from(c.j),
+                settings,
+                height.as_ref(),
+            );
             (c.o, Located { x, y, theta, score })
         })
         .collect();
@@ -986,6 +1095,60 @@ mod tests {
                 && (wrap(all.theta - turn) % std::f64::consts::PI).abs() < 0.02,
             "every orientation's best refined: the turned bar {all:?}"
         );
+    }
+
+    #[test]
+    fn the_height_term_puts_a_tall_model_on_the_tall_one_of_two_look_alikes() {
+        // Two bright squares: a flat print of exactly the model's shade and a 10 cm block a
+        // shade off it (0.1 DN), on a textureless table whose ML depth is any plane. Colour alone
+        // prefers the print; with the model's heights, the block.
+        let mut model = bright_model("block", 3..10, 3..10);
+        model.map.height = Some(model.density.iter().map(|&d| if d > 0.0 { 0.1 } else { 0.0 }).collect());
+        let (grid, predicted, mut observed, density) = painted_table(61, 31, |x, y| {
+            if (x + 0.03).abs() < 0.007 && y.abs() < 0.007 {
+                Some(200.0)
+            } else {
+                ((x - 0.03).abs() < 0.007 && y.abs() < 0.007).then_some(199.9)
+            }
+        });
+        observed.height = Some(
+            (0..grid.cells())
+                .map(|k| {
+                    let (x, _) = grid.cell_centre(k as u32 % grid.nx, k as u32 / grid.nx);
+                    match density[k] > 0.0 {
+                        true if x > 0.0 => 0.1,
+                        true => 0.0,
+                        false => (k * 7919 % 41) as f32 * 0.005,
+                    }
+                })
+                .collect(),
+        );
+        let change = DiscrepancySettings::default();
+        let found = |height_sigma: f64| {
+            let settings = ModelSettings { orientations: 4, height_sigma, ..ModelSettings::default() };
+            localize(&model, &observed, &predicted, &density, &settings, &change).unwrap()
+        };
+        let flat = found(0.0);
+        assert!((flat.x + 0.03).abs() < 0.002 && flat.y.abs() < 0.002, "colour alone: the print {flat:?}");
+        let tall = found(0.01);
+        assert!((tall.x - 0.03).abs() < 0.002 && tall.y.abs() < 0.002, "with heights: the block {tall:?}");
+        // The search's shared samples and the direct score agree on the height term.
+        let settings = ModelSettings { orientations: 4, height_sigma: 0.01, refine: false, ..ModelSettings::default() };
+        let grid_pose = localize(&model, &observed, &predicted, &density, &settings, &change).unwrap();
+        let direct =
+            score(&model, &observed, &predicted, [grid_pose.x, grid_pose.y, grid_pose.theta], &settings, &change);
+        assert!((grid_pose.score - direct).abs() < 1e-6 * direct.abs(), "{grid_pose:?} {direct}");
+        // Off without heights in the photograph, or with a model whose layer is one height (the
+        // plane of a focused render, not a measurement).
+        let colour = score(&model, &observed, &predicted, [0.03, 0.0, 0.0], &ModelSettings::default(), &change);
+        let mut plane = model.clone();
+        plane.map.height = Some(vec![0.0; plane.density.len()]);
+        let on_plane = score(&plane, &observed, &predicted, [0.03, 0.0, 0.0], &settings, &change);
+        observed.height = None;
+        let off = score(&model, &observed, &predicted, [0.03, 0.0, 0.0], &settings, &change);
+        for s in [off, on_plane] {
+            assert!(s.is_finite() && (s - colour).abs() < 1e-9, "{s} {colour}");
+        }
     }
 
     #[test]

@@ -40,6 +40,7 @@ fn word() -> impl Strategy<Value = String> {
         ("lf.setOrientations", 1),
         ("lf.setSurround", 1),
         ("lf.setRefineCandidates", 1),
+        ("lf.setHeightSigma", 1),
         ("setCameraMuX", 1),
         ("lf.calibrate", 4),
         ("sceneUpdateObservedFromStreamBufferAtZNoRecalcAll", 2),
