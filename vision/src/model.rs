@@ -234,13 +234,31 @@ pub fn score(
     settings: &ModelSettings,
     change: &DiscrepancySettings,
 ) -> f64 {
-    score_grown(m, grown_support(m, settings.surround).as_deref(), observed, predicted, [x, y, theta], settings, change)
+    score_prepared(m, &Prepared::new(m, observed, settings), observed, predicted, [x, y, theta], settings, change)
 }
 
-/// `score` with the model's grown support (`grown_support`) given, so that a search grows it once.
-fn score_grown(
+/// What scoring derives once from a model and a photograph, whatever the pose: the model's
+/// grown support (`grown_support`), its measured heights and the photograph's height term.
+struct Prepared<'m> {
+    grown: Option<Vec<f64>>,
+    heights: Option<&'m [f32]>,
+    height_term: Option<HeightTerm>,
+}
+
+impl<'m> Prepared<'m> {
+    fn new(m: &'m ObjectModel, observed: &StatsMap, settings: &ModelSettings) -> Prepared<'m> {
+        Prepared {
+            grown: grown_support(m, settings.surround),
+            heights: measured_heights(m, settings),
+            height_term: HeightTerm::new(observed, settings),
+        }
+    }
+}
+
+/// `score` with what a search prepares once.
+fn score_prepared(
     m: &ObjectModel,
-    grown: Option<&[f64]>,
+    prep: &Prepared,
     observed: &StatsMap,
     predicted: &StatsMap,
     [x, y, theta]: [f64; 3],
@@ -255,14 +273,13 @@ fn score_grown(
     let r = reach(m);
     let (ci, cj) = ((x / g.cell + xc).round() as i64, (y / g.cell + yc).round() as i64);
     let rows = (cj - r).max(0)..=(cj + r).min(g.ny as i64 - 1);
-    let heights = measured_heights(m, settings);
     let (mut supported, mut ring) = (vec![], vec![]);
     for j in rows {
         for i in (ci - r).max(0)..=(ci + r).min(g.nx as i64 - 1) {
             let (px, py) = g.cell_centre(i as u32, j as u32);
             let (qx, qy) = to_model(px, py, x, y, theta);
             let k = (i + g.nx as i64 * j) as usize;
-            match place(m, grown, heights, qx, qy, settings) {
+            match place(m, prep, qx, qy, settings) {
                 Place::Support(gaussian, h) => supported.push((k, gaussian, h)),
                 Place::Ring => ring.push(k),
                 Place::Outside => {}
@@ -270,8 +287,7 @@ fn score_grown(
         }
     }
     let terms = |k: usize| cell_terms(observed, predicted, k, settings, change);
-    let height = HeightTerm::new(observed, settings);
-    tally(supported.into_iter(), ring.into_iter(), observed, terms, settings, height.as_ref())
+    tally(supported.into_iter(), ring.into_iter(), observed, terms, settings, prep.height_term.as_ref())
 }
 
 /// Where a model-frame point falls for scoring.
@@ -284,25 +300,18 @@ enum Place {
     Outside,
 }
 
-fn place(
-    m: &ObjectModel,
-    grown: Option<&[f64]>,
-    heights: Option<&[f32]>,
-    qx: f64,
-    qy: f64,
-    settings: &ModelSettings,
-) -> Place {
+fn place(m: &ObjectModel, prep: &Prepared, qx: f64, qy: f64, settings: &ModelSettings) -> Place {
     let Some(nb) = neighbours(m, qx, qy) else { return Place::Outside };
     if mix(&nb, &m.density) > settings.support_threshold {
         return match sample(m, qx, qy, settings.min_count) {
             Some((model, _)) => Place::Support(
                 LnNormal3::new(model.mean, model.var.map(|v| v.max(settings.sigma2_min))),
-                heights.and_then(|layer| model_height(layer, &nb)),
+                prep.heights.and_then(|layer| model_height(layer, &nb)),
             ),
             None => Place::Outside,
         };
     }
-    match grown {
+    match &prep.grown {
         Some(grown) if mix(&nb, grown) > settings.support_threshold => Place::Ring,
         _ => Place::Outside,
     }
@@ -367,14 +376,13 @@ struct TurnedModel {
 }
 
 impl TurnedModel {
-    fn new(m: &ObjectModel, grown: Option<&[f64]>, theta: f64, cell: f64, settings: &ModelSettings) -> TurnedModel {
+    fn new(m: &ObjectModel, prep: &Prepared, theta: f64, cell: f64, settings: &ModelSettings) -> TurnedModel {
         let r = reach(m);
-        let heights = measured_heights(m, settings);
         let (mut offsets, mut ring) = (vec![], vec![]);
         for dj in -r..=r {
             for di in -r..=r {
                 let (qx, qy) = to_model(di as f64 * cell, dj as f64 * cell, 0.0, 0.0, theta);
-                match place(m, grown, heights, qx, qy, settings) {
+                match place(m, prep, qx, qy, settings) {
                     Place::Support(gaussian, h) => offsets.push((di, dj, gaussian, h)),
                     Place::Ring => ring.push((di, dj)),
                     Place::Outside => {}
@@ -700,15 +708,13 @@ pub fn localize(
             Located { x, y, theta: wrap(theta), score: c.c }
         }));
     }
-    let grown = grown_support(m, settings.surround);
-    let score_at =
-        |x: f64, y: f64, t: f64| score_grown(m, grown.as_deref(), observed, predicted, [x, y, t], settings, change);
+    let prep = Prepared::new(m, observed, settings);
+    let score_at = |x: f64, y: f64, t: f64| score_prepared(m, &prep, observed, predicted, [x, y, t], settings, change);
     let turned: Vec<TurnedModel> = (0..orientations)
         .into_par_iter()
-        .map(|o| TurnedModel::new(m, grown.as_deref(), TAU * o as f64 / n, g.cell, settings))
+        .map(|o| TurnedModel::new(m, &prep, TAU * o as f64 / n, g.cell, settings))
         .collect();
     let terms = scene_terms(observed, predicted, settings, change);
-    let height = HeightTerm::new(observed, settings);
     let scored: Vec<(usize, Located)> = cands
         .par_iter()
         .map(|c| {
@@ -720,7 +726,7 @@ pub fn localize(
                 i64::from(c.i),
                 i64::from(c.j),
                 settings,
-                height.as_ref(),
+                prep.height_term.as_ref(),
             );
             (c.o, Located { x, y, theta, score })
         })

@@ -345,16 +345,14 @@ impl Served {
         let mut joints = self.joint_command.as_ref().map(|s| super::drain(s, "joint_command"));
         if let Some(g) = &h.gait {
             let motors = self.motors.as_ref().and_then(|sub| super::drain(sub, "motors").0.last().map(|m| m.data));
-            let mut pose = None;
-            if let Some((msgs, bad)) = joints.take() {
+            let pose = joints.take().and_then(|(msgs, bad)| {
                 log.extend(bad);
-                if let Some(m) = msgs.last() {
-                    match aibo_pose_of(m) {
-                        Some(q) => pose = Some(q),
-                        None => log.push(format!("`{name}` joint_command: the 18 Aibo joints are needed")),
-                    }
+                let pose = aibo_pose_of(msgs.last()?);
+                if pose.is_none() {
+                    log.push(format!("`{name}` joint_command: the 18 Aibo joints are needed"));
                 }
-            }
+                pose
+            });
             let twist = self.cmd_vel.as_ref().and_then(|sub| super::drain(sub, "cmd_vel").0.pop());
             obey_gait(g.as_ref(), motors, twist.as_ref(), pose, &name, &mut log);
         }

@@ -1601,7 +1601,7 @@ const WORDS: &[VisionWord] = &[
         s.model_settings.refine_candidates = count(c, "the refined candidate count", 1, 3600)? as usize;
         Ok(())
     }),
-    w("lf.setHeightSigma", "( σ -- )", "σ_h in metres: where model, photograph and prediction all carry heights (ML-depth maps), a score also weighs each supported cell's height against the model's and the prediction's (default 0: colour alone, as vision.md §11.3)", |c, s| {
+    w("lf.setHeightSigma", "( σ -- )", "σ_h in metres: where model and photograph both carry measured heights (ML-depth maps), a score also weighs each supported cell's height against the model's, allowing a tenth of cells to read anything (default 0: colour alone, as vision.md §11.3)", |c, s| {
         let v = c.check(1, "a number", |a| a[0].as_f64())?;
         if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
             return Err(fail(c, VisionError::InvalidArgument(format!("σ_h must be in 0 ..= 1 m, not {v}"))));
